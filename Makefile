@@ -1,0 +1,23 @@
+# The two commands a newcomer needs: `make demo` and `make test`. Both set everything up first.
+SHELL := /bin/bash
+NAME ?=
+
+.PHONY: setup demo test bench lint clean
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	@bash scripts/demo.sh
+
+test: setup
+	@bash scripts/run_tests.sh
+
+bench: setup
+	@source scripts/env.sh && python bench/run.py $(NAME)
+
+lint: setup
+	@source scripts/env.sh && catkin_lint -W2 --strict .
+
+clean:
+	rm -rf build .pytest_cache
