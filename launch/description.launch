@@ -1,0 +1,11 @@
+<launch>
+  <!-- The Mini-RASSOR model on the parameter server and its tf tree from robot_state_publisher.
+       tf_prefix-free: with several rovers, include this inside a <group ns="..."> and set frame_prefix. -->
+  <arg name="frame_prefix" default=""   doc="prefix for every URDF frame (e.g. ezrassor1/) when several rovers share tf"/>
+  <arg name="publish_frequency" default="30.0" doc="Hz for the moving joints' transforms"/>
+  <param name="robot_description" textfile="$(find ezrassor_autonomy)/urdf/ezrassor.urdf"/>
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
+    <param name="publish_frequency" value="$(arg publish_frequency)"/>
+    <param name="tf_prefix" value="$(arg frame_prefix)"/>
+  </node>
+</launch>
