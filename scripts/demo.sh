@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# `make demo`: the main job (see README). Runs scripts/mission.py when the full stack is present,
+# otherwise the foundation check (robot_state_publisher publishes the rover's tf tree).
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+source scripts/env.sh
+if [ -f scripts/mission.py ]; then
+  exec python scripts/mission.py "$@"
+fi
+echo "[demo] full stack not present yet: checking the tf tree from launch/description.launch"
+rostest --text tests/ros/description.test | grep -E "RESULT|Ran "
