@@ -1,0 +1,123 @@
+"""Shared helpers for the Park Ranger tests, benchmark and figure: lunar DEMs, synthetic views, trajectories."""
+import math
+
+import numpy as np
+
+from ezrassor_autonomy.park_ranger.local_dem import points_to_local_dem
+
+
+def lunar_dem(seed, n_cells, cell_m):
+    """(heights, cell_m, origin_xy) of a procedural lunar DEM with n_cells x n_cells samples.
+
+    Uses the simulator's generator (ezrassor_sim_bullet.terrain_gen, world "moon"); falls back to smoothed
+    noise plus power-law craters if the generator is not importable."""
+    size_m = (n_cells - 1) * cell_m
+    try:
+        from ezrassor_sim_bullet.terrain_gen import make_world
+        spec = make_world("moon", seed=seed, size_m=size_m, cell_m=cell_m, texture=False)
+        h = np.asarray(spec.heights, dtype=np.float64)
+        if h.shape == (n_cells, n_cells):
+            return h, float(spec.cell_m), tuple(spec.origin_xy)
+    except ImportError:
+        pass
+    return fallback_dem(seed, n_cells, cell_m)
+
+
+def fallback_dem(seed, n_cells, cell_m):
+    rng = np.random.default_rng(seed)
+    white = rng.standard_normal((n_cells, n_cells))
+    f = np.hypot(np.fft.fftfreq(n_cells, cell_m)[:, None], np.fft.rfftfreq(n_cells, cell_m)[None, :])
+    amp = np.where(f > 0, np.maximum(f, 1e-3) ** -1.6, 0.0) * (f < 0.5)
+    h = np.fft.irfft2(np.fft.rfft2(white) * amp, s=white.shape)
+    h *= 0.35 / h.std()
+    origin = (-(n_cells - 1) * cell_m / 2.0,) * 2
+    xs = origin[0] + np.arange(n_cells) * cell_m
+    X, Y = np.meshgrid(xs, xs)
+    size = (n_cells - 1) * cell_m
+    for _ in range(int(0.012 * size * size)):
+        r = 0.5 * (1 - rng.random()) ** -0.5
+        r = min(r, size / 8)
+        cx, cy = rng.uniform(-size / 2, size / 2, 2)
+        d = np.hypot(X - cx, Y - cy) / r
+        h += np.where(d < 1, 0.15 * 2 * r * (d * d - 1), 0.0) + np.where((d >= 1) & (d < 1.5), 0.06 * r * (1.5 - d) * 2, 0)
+    return h, float(cell_m), origin
+
+
+def bilinear(h, cell_m, origin, x, y):
+    ny, nx = h.shape
+    fx = np.clip((np.asarray(x) - origin[0]) / cell_m, 0, nx - 1.000001)
+    fy = np.clip((np.asarray(y) - origin[1]) / cell_m, 0, ny - 1.000001)
+    i0 = np.floor(fx).astype(int)
+    j0 = np.floor(fy).astype(int)
+    tx, ty = fx - i0, fy - j0
+    return (h[j0, i0] * (1 - tx) * (1 - ty) + h[j0, i0 + 1] * tx * (1 - ty)
+            + h[j0 + 1, i0] * (1 - tx) * ty + h[j0 + 1, i0 + 1] * tx * ty)
+
+
+def synthetic_view(h, cell_m, origin, grid, x, y, yaw, rng, n_points=20000, noise_m=0.03, view_yaw=None):
+    """Points the camera would see from (x, y, yaw) on the DEM (random points in the wedge, DEM height plus
+    noise, in the level frame with an arbitrary height offset), projected to a local DEM.
+    view_yaw: the heading the local DEM is aligned to (default yaw; pass the odometry heading to model a
+    heading error)."""
+    half = math.radians(grid.hfov_deg) / 2
+    f = np.sqrt(rng.uniform(grid.min_range_m ** 2, grid.max_range_m ** 2, n_points))
+    l = f * math.tan(half) * rng.uniform(-1, 1, n_points)
+    wx = x + f * math.cos(yaw) - l * math.sin(yaw)
+    wy = y + f * math.sin(yaw) + l * math.cos(yaw)
+    z = bilinear(h, cell_m, origin, wx, wy) - bilinear(h, cell_m, origin, x, y) - 0.2
+    z = z + rng.normal(0, noise_m, n_points)
+    vy = yaw if view_yaw is None else view_yaw
+    dx, dy = wx - x, wy - y
+    pts = np.stack([dx * math.cos(vy) + dy * math.sin(vy), -dx * math.sin(vy) + dy * math.cos(vy), z], axis=1)
+    # keep only points inside the DEM (the camera sees nothing past the map edge in these trials)
+    ny, nx = h.shape
+    inside = ((wx - origin[0]) / cell_m > 0) & ((wy - origin[1]) / cell_m > 0) & \
+             ((wx - origin[0]) / cell_m < nx - 1) & ((wy - origin[1]) / cell_m < ny - 1)
+    return points_to_local_dem(pts[inside], grid)
+
+
+def trajectory(h, cell_m, origin, rng, steps, step_m=2.0, margin_m=12.0):
+    """Random drive: start anywhere at least margin_m inside, ~step_m per update with small turns, turning back
+    towards the centre near the edge. Returns (steps, 3) true x, y, yaw."""
+    ny, nx = h.shape
+    lo = np.array(origin) + margin_m
+    hi = np.array(origin) + (np.array([nx, ny]) - 1) * cell_m - margin_m
+    p = rng.uniform(lo, hi)
+    yaw = rng.uniform(-math.pi, math.pi)
+    out = []
+    centre = (lo + hi) / 2
+    for _ in range(steps):
+        out.append((p[0], p[1], yaw))
+        yaw += rng.normal(0, 0.3)
+        nxt = p + step_m * np.array([math.cos(yaw), math.sin(yaw)])
+        if np.any(nxt < lo) or np.any(nxt > hi):
+            yaw = math.atan2(*(centre - p)[::-1]) + rng.normal(0, 0.3)
+            nxt = p + step_m * np.array([math.cos(yaw), math.sin(yaw)])
+        p = nxt
+    return np.array(out)
+
+
+def run_trial(pr, h, cell_m, origin, rng, steps=10, step_m=2.0, odom_noise_frac=0.0, heading_err_deg=0.0,
+              view_noise_m=0.03, callback=None):
+    """Drive a random trajectory; feed the filter odometry (with drift) and synthetic local DEMs aligned to
+    the odometry heading. Returns (list of Estimates, truth (steps, 3))."""
+    truth = trajectory(h, cell_m, origin, rng, steps, step_m)
+    odom = np.zeros(2)
+    err = math.radians(heading_err_deg)
+    ests = []
+    for k in range(steps):
+        x, y, yaw = truth[k]
+        if k > 0:
+            d = truth[k, :2] - truth[k - 1, :2]
+            c, s = math.cos(err), math.sin(err)
+            d = np.array([c * d[0] - s * d[1], s * d[0] + c * d[1]])
+            d = d * (1 + rng.normal(0, odom_noise_frac)) + rng.normal(0, odom_noise_frac * np.hypot(*d), 2)
+            odom = odom + d
+        odom_yaw = yaw + err
+        local, mask = synthetic_view(h, cell_m, origin, pr.grid, x, y, yaw, rng, noise_m=view_noise_m,
+                                     view_yaw=odom_yaw)
+        est = pr.update(odom + np.array(origin) * 0 + 0.0, odom_yaw, local, mask)
+        ests.append(est)
+        if callback:
+            callback(k, pr, est, truth[k])
+    return ests, truth
