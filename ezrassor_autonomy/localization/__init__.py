@@ -1,0 +1,1 @@
+"""Global localization: fuse relative odometry with absolute fixes into the map->odom transform."""
