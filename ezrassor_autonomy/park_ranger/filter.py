@@ -160,6 +160,11 @@ class ParkRanger:
 
     def measure(self, odom_yaw, local_heights, local_mask):
         """Multiply the weights by the likelihood; returns False (weights untouched) for an unusable input."""
+        local_heights = np.asarray(local_heights, dtype=float)
+        want = (self.grid.n_forward, self.grid.n_lateral)
+        if local_heights.shape != want or np.shape(local_mask) != want:
+            raise ValueError(f"local DEM must be {want} (the local grid at the DEM cell size), "
+                             f"got {local_heights.shape} and mask {np.shape(local_mask)}")
         mask = np.asarray(local_mask, dtype=bool) & np.isfinite(local_heights)
         if mask.sum() < self.cfg.min_local_cells:
             return False
