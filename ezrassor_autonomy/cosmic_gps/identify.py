@@ -1,0 +1,200 @@
+"""Star identification against a cached reference graph of bright catalogue stars.
+
+Reference graph: catalogue stars brighter than a magnitude limit (nodes) and every pair closer than the field
+diagonal (edges), kept as a table sorted by angular separation (a k-vector-style range search with
+np.searchsorted).  Built once per (magnitude limit, max separation) and cached.
+
+Search: breadth-first over triangles of the brightest image stars (0-1-2, 0-1-3, 0-2-3, 1-2-3, 0-1-4, ...),
+so a missing or false star among the brightest only costs the triangles that contain it.  Each triangle's three
+measured inter-star angles select candidate edges; a join keeps the catalogue triples closing the triangle with
+the right handedness.  Every candidate attitude (3-star Wahba fit) is verified by predicting where the other
+catalogue stars fall and counting image stars within tolerance; a candidate is accepted only if the chance that
+so many matches arise at random (Poisson, times the number of candidates tried) is below `false_alarm`.
+"""
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+from scipy.stats import poisson
+
+from .catalog import load_bsc, DEFAULT_BSC_PATH
+
+
+@dataclass(frozen=True)
+class PairTable:
+    n_stars: int
+    sep: np.ndarray      # (M,) sorted separations, radians
+    a: np.ndarray        # (M,) catalogue index of one end
+    b: np.ndarray        # (M,) the other end
+
+
+def _chord(theta):
+    return 2.0 * np.sin(np.asarray(theta) / 2.0)
+
+
+@functools.lru_cache(maxsize=16)
+def pair_table(mag_limit, max_sep_deg, path=DEFAULT_BSC_PATH):
+    """The cached reference graph of stars with V <= mag_limit and edges shorter than max_sep_deg."""
+    cat = load_bsc(path)
+    n = cat.brighter_than(mag_limit)
+    xyz = cat.xyz[:n]
+    pairs = cKDTree(xyz).query_pairs(float(_chord(math.radians(max_sep_deg))), output_type="ndarray")
+    d = np.linalg.norm(xyz[pairs[:, 0]] - xyz[pairs[:, 1]], axis=1)
+    sep = 2.0 * np.arcsin(np.clip(d / 2.0, 0, 1))
+    order = np.argsort(sep)
+    return PairTable(n, sep[order], pairs[order, 0].astype(np.int32), pairs[order, 1].astype(np.int32))
+
+
+@functools.lru_cache(maxsize=16)
+def catalog_tree(mag_limit, path=DEFAULT_BSC_PATH):
+    cat = load_bsc(path)
+    n = cat.brighter_than(mag_limit)
+    return cKDTree(cat.xyz[:n]), n
+
+
+def _edges(table, theta, tol):
+    lo, hi = np.searchsorted(table.sep, [theta - tol, theta + tol])
+    a, b = table.a[lo:hi], table.b[lo:hi]
+    return np.concatenate([a, b]), np.concatenate([b, a])     # both orientations
+
+
+def triangle_candidates(table, xyz, v3, tol):
+    """Catalogue triples (a, b, c) whose separations match image rays v3 = (i, j, k) within tol (scalar or per
+    side ij, ik, jk) and whose handedness is the same."""
+    vi, vj, vk = v3
+    dij, dik, djk = (2.0 * math.asin(min(1.0, np.linalg.norm(p - q) / 2.0)) for p, q in ((vi, vj), (vi, vk), (vj, vk)))
+    tol = np.broadcast_to(np.asarray(tol, dtype=np.float64), (3,))
+    A1, B1 = _edges(table, dij, tol[0])
+    A2, C2 = _edges(table, dik, tol[1])
+    if len(A1) == 0 or len(A2) == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    o = np.argsort(A2, kind="stable")
+    A2s, C2s = A2[o], C2[o]
+    lo = np.searchsorted(A2s, A1, "left")
+    hi = np.searchsorted(A2s, A1, "right")
+    cnt = hi - lo
+    if cnt.sum() == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    rep = np.repeat(np.arange(len(A1)), cnt)
+    start = np.repeat(lo - np.concatenate([[0], np.cumsum(cnt)[:-1]]), cnt)
+    pos = start + np.arange(cnt.sum())
+    a, b, c = A1[rep].astype(np.int64), B1[rep].astype(np.int64), C2s[pos].astype(np.int64)
+    keep = b != c
+    a, b, c = a[keep], b[keep], c[keep]
+    A3, B3 = _edges(table, djk, tol[2])
+    n = table.n_stars
+    keys = np.unique(A3.astype(np.int64) * n + B3)
+    k = b * n + c
+    idx = np.clip(np.searchsorted(keys, k), 0, max(len(keys) - 1, 0))
+    ok = (len(keys) > 0) & (keys[idx] == k) if len(keys) else np.zeros(len(k), bool)
+    a, b, c = a[ok], b[ok], c[ok]
+    if len(a) == 0:
+        return np.zeros((0, 3), dtype=np.int64)
+    s_img = np.sign(np.dot(np.cross(vi, vj), vk))
+    s_cat = np.sign(np.einsum("ij,ij->i", np.cross(xyz[a], xyz[b]), xyz[c]))
+    ok = s_cat == s_img
+    return np.column_stack([a[ok], b[ok], c[ok]])
+
+
+def wahba_batch(cam, sky, weights=None):
+    """Rotations R (K,3,3) minimising sum w |sky - R cam|^2; cam, sky (K,N,3) (SVD solution)."""
+    cam = np.asarray(cam, dtype=np.float64)
+    sky = np.asarray(sky, dtype=np.float64)
+    if weights is not None:
+        sky = sky * np.asarray(weights)[..., None]
+    B = np.einsum("kni,knj->kij", sky, cam)
+    U, _, Vt = np.linalg.svd(B)
+    d = np.sign(np.linalg.det(U) * np.linalg.det(Vt))
+    D = np.ones(U.shape[:-2] + (3,))
+    D[..., 2] = d
+    return np.einsum("kij,kj,kjl->kil", U, D, Vt)
+
+
+@dataclass
+class Identification:
+    R: np.ndarray            # camera -> catalogue (ICRS) rotation
+    img_idx: np.ndarray      # matched image star indices
+    cat_idx: np.ndarray      # their catalogue indices (into load_bsc())
+    false_alarm: float       # estimated probability that this match is a coincidence
+    candidates_tried: int
+    scale: float = 1.0       # focal-length correction found (FOV-blind mode): f_true ~ f_hint / scale
+
+
+def rays(xy_norm, scale=1.0):
+    """Normalised image coordinates (N,2) (already undistorted, divided by the focal length) -> unit rays.
+
+    scale multiplies the coordinates (a focal-length correction 1/scale); scale may be (K,) for K hypotheses.
+    """
+    xy = np.asarray(xy_norm, dtype=np.float64)
+    s = np.asarray(scale, dtype=np.float64)
+    if s.ndim == 0:
+        v = np.column_stack([xy * s, np.ones(len(xy))])
+        return v / np.linalg.norm(v, axis=1, keepdims=True)
+    v = np.concatenate([xy[None] * s[:, None, None], np.ones((len(s), len(xy), 1))], axis=2)
+    return v / np.linalg.norm(v, axis=2, keepdims=True)
+
+
+def _sep(p, q):
+    return 2.0 * np.arcsin(np.clip(np.linalg.norm(p - q, axis=-1) / 2.0, 0.0, 1.0))
+
+
+def identify(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol=0.0, n_bright=8, verify_mag=None,
+             false_alarm=1e-6, min_matches=5, max_candidates=20000, path=DEFAULT_BSC_PATH):
+    """Identify image stars given normalised coordinates (brightest first).  None if nothing verifies.
+
+    rel_tol > 0 is the FOV-blind mode: the focal length is only known to +-rel_tol (relative); each candidate's
+    own scale is estimated from its triangle before verification.
+    """
+    xy_norm = np.asarray(xy_norm, dtype=np.float64)
+    n_img = len(xy_norm)
+    if n_img < 3:
+        return None
+    cat = load_bsc(path)
+    cam_vecs = rays(xy_norm)
+    table = pair_table(round(mag_limit, 2), round(max_sep_deg, 1), path)
+    vmag_v = mag_limit + 1.0 if verify_mag is None else verify_mag
+    tree, n_ver = catalog_tree(round(vmag_v, 2), path)
+    # probability that one image star lands within tol of some verification star by chance
+    p_star = min(1.0, n_ver / (4.0 * math.pi) * math.pi * tol_rad * tol_rad)
+    lam = max(n_img - 3, 0) * p_star
+    nb = min(n_bright, n_img)
+    tried = 0
+    for k in range(2, nb):
+        for j in range(1, k):
+            for i in range(0, j):
+                tri = [i, j, k]
+                v3 = cam_vecs[tri]
+                theta = _sep(v3[[0, 0, 1]], v3[[1, 2, 2]])
+                if theta.min() < 20.0 * tol_rad:      # too short a side to constrain anything
+                    continue
+                cand = triangle_candidates(table, cat.xyz, v3, tol_rad + rel_tol * theta)
+                if len(cand) == 0:
+                    continue
+                tried += len(cand)
+                if rel_tol > 0:
+                    th_cat = _sep(cat.xyz[cand[:, [0, 0, 1]]], cat.xyz[cand[:, [1, 2, 2]]])
+                    scale = (th_cat / theta[None, :]).mean(axis=1)
+                    vk = rays(xy_norm, scale)                          # (K, N, 3)
+                    R = wahba_batch(vk[:, tri], cat.xyz[cand])
+                    sky = np.einsum("kij,knj->kni", R, vk)
+                else:
+                    scale = np.ones(len(cand))
+                    R = wahba_batch(np.broadcast_to(v3, (len(cand), 3, 3)), cat.xyz[cand])
+                    sky = np.einsum("kij,nj->kni", R, cam_vecs)
+                d, jj = tree.query(sky.reshape(-1, 3), distance_upper_bound=float(_chord(tol_rad)))
+                ok = np.isfinite(d).reshape(sky.shape[:2])
+                jj = jj.reshape(sky.shape[:2])
+                n_match = ok.sum(axis=1)
+                m = int(np.argmax(n_match))
+                extra = int(n_match[m]) - 3
+                pfa = float(poisson.sf(extra - 1, lam)) * max(tried, 1) if extra > 0 else 1.0
+                if n_match[m] >= min_matches and pfa < false_alarm:
+                    img_idx = np.flatnonzero(ok[m])
+                    cat_idx = jj[m][ok[m]]
+                    _, first = np.unique(cat_idx, return_index=True)   # one image star per catalogue star
+                    return Identification(R[m], img_idx[first], cat_idx[first], pfa, tried, float(scale[m]))
+                if tried > max_candidates:
+                    return None
+    return None
