@@ -1,0 +1,64 @@
+"""rospy shell of the command switch (switch.py): manual/* and auto/* -> the actuator topics, at a steady rate.
+
+Inputs: manual/cmd_vel, auto/cmd_vel (Twist) and manual|auto/{front,back}_{arm,drum}_instructions (Float32).
+Outputs: cmd_vel (Twist), {front,back}_{arm,drum}_instructions (Float32) at ~rate Hz, zeros under the deadman;
+cmd_source (std_msgs/String, latched, on change): manual | auto | none.
+Params (private, config/teleop.yaml `cmd_switch:`): rate, timeout, manual_hold.
+"""
+import rospy
+from geometry_msgs.msg import Twist
+from std_msgs.msg import Float32, String
+
+from ezrassor_autonomy.teleop.switch import AUTO, MANUAL, CommandSwitch
+
+ACTUATORS = ("front_arm", "back_arm", "front_drum", "back_drum")
+
+
+def twist_tuple(t):
+    return (t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z)
+
+
+def tuple_twist(v):
+    t = Twist()
+    t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z = v
+    return t
+
+
+class SwitchNode:
+    def __init__(self):
+        self.switch = CommandSwitch(timeout=float(rospy.get_param("~timeout", 0.5)),
+                                    manual_hold=float(rospy.get_param("~manual_hold", 2.0)))
+        rate = float(rospy.get_param("~rate", 20.0))
+        self.wheel = rospy.Publisher("cmd_vel", Twist, queue_size=10)
+        self.act = {a: rospy.Publisher(f"{a}_instructions", Float32, queue_size=10) for a in ACTUATORS}
+        self.source_pub = rospy.Publisher("cmd_source", String, queue_size=1, latch=True)
+        self.last_source = None
+        for src in (MANUAL, AUTO):
+            rospy.Subscriber(f"{src}/cmd_vel", Twist, self.on_input, (src, "wheels", twist_tuple), queue_size=10)
+            for a in ACTUATORS:
+                rospy.Subscriber(f"{src}/{a}_instructions", Float32, self.on_input, (src, a, lambda m: m.data),
+                                 queue_size=10)
+        self.timer = rospy.Timer(rospy.Duration(1.0 / max(rate, 1.0)), self.tick)
+        self.tick(None)
+
+    def on_input(self, msg, args):
+        src, channel, conv = args
+        err = self.switch.offer(src, channel, conv(msg), rospy.get_time())
+        if err:
+            rospy.logwarn_throttle(5.0, f"cmd_switch: {err}")
+
+    def tick(self, _event):
+        src, out = self.switch.output(rospy.get_time())
+        self.wheel.publish(tuple_twist(out["wheels"]))
+        for a in ACTUATORS:
+            self.act[a].publish(Float32(out[a]))
+        if src != self.last_source:
+            rospy.loginfo("cmd_switch: source %s", src)
+            self.source_pub.publish(String(src))
+            self.last_source = src
+
+
+def main():
+    rospy.init_node("cmd_switch")
+    SwitchNode()
+    rospy.spin()
