@@ -1,0 +1,338 @@
+"""Physics backends behind one small interface, and the PyBullet implementation.
+
+`world.Simulation` talks to the physics only through `PhysicsBackend`, so another engine (an ODE backend,
+issue 7) can be dropped in. Wheel order everywhere: WHEELS = left front, left back, right front, right back.
+Poses are of the URDF `base_link` frame (on the wheel axles), not of a centre of mass.
+"""
+import abc
+import importlib.util
+import os
+import re
+import tempfile
+
+import numpy as np
+
+WHEELS = ("left_wheel_front_hinge", "left_wheel_back_hinge", "right_wheel_front_hinge", "right_wheel_back_hinge")
+ARMS = ("arm_front_hinge", "arm_back_hinge")
+DRUMS = ("drum_front_hinge", "drum_back_hinge")
+
+RGBA_BOX = (0.55, 0.45, 0.35, 1.0)
+RGBA_BOULDER = (0.50, 0.49, 0.47, 1.0)
+
+
+class PhysicsBackend(abc.ABC):
+    """What the simulator needs from a physics engine."""
+
+    time_step = 1.0 / 240.0
+
+    @abc.abstractmethod
+    def add_terrain(self, heights, cell_m, origin_xy, texture=None, friction=1.0):
+        """Static heightfield; heights[j, i] with j along y and i along x; texture uint8 (th, tw, 3)."""
+
+    @abc.abstractmethod
+    def add_box(self, center, size, yaw=0.0, rgba=RGBA_BOX):
+        """Static box obstacle; returns a handle."""
+
+    @abc.abstractmethod
+    def add_convex(self, center, vertices, yaw=0.0, rgba=RGBA_BOULDER):
+        """Static convex-hull obstacle (boulder) from points relative to its centre; returns a handle."""
+
+    @abc.abstractmethod
+    def load_rover(self, urdf_text, params):
+        """Load the rover; params: dict of wheel_friction, wheel_anisotropy, contact_stiffness/damping."""
+
+    @abc.abstractmethod
+    def reset_rover(self, position, quat, joint_positions=None):
+        """Teleport base_link to position / quat (x, y, z, w), zero velocities, set joints {name: angle}."""
+
+    @abc.abstractmethod
+    def set_wheel_velocities(self, targets, max_torque):
+        """Wheel joint velocity targets (rad/s, WHEELS order) under a torque limit (N*m)."""
+
+    @abc.abstractmethod
+    def set_joint_positions(self, names, targets, max_velocity, max_force):
+        """Position-servo the named joints."""
+
+    @abc.abstractmethod
+    def set_joint_velocities(self, names, targets, max_force):
+        """Velocity-servo the named joints."""
+
+    @abc.abstractmethod
+    def step(self):
+        """Advance one fixed time step."""
+
+    @abc.abstractmethod
+    def base_state(self):
+        """base_link (position (3,), quat xyzw (4,), linear velocity world (3,), angular velocity world (3,))."""
+
+    @abc.abstractmethod
+    def joint_states(self, names):
+        """(positions, velocities, applied torques) arrays for the named joints."""
+
+    @abc.abstractmethod
+    def wheel_normal_forces(self):
+        """Total normal contact force on each wheel (N, WHEELS order)."""
+
+    @abc.abstractmethod
+    def obstacle_contacts(self):
+        """Contacts between rover links and obstacle bodies (not terrain): list of dicts."""
+
+    @abc.abstractmethod
+    def ray_test(self, origins, ends):
+        """Batch ray cast; returns (hit_fraction (n,), hit_position (n, 3), hit_handle (n,)); miss = fraction 1."""
+
+    @abc.abstractmethod
+    def close(self):
+        pass
+
+
+def sim_urdf_text(urdf_path, sphere_wheels=True, base_mass=0.01):
+    """The package URDF adapted for the physics engine.
+
+    - sphere wheel collisions of the same radius (cylinders bump on heightfields; see pybullet_notes.md);
+    - a tiny inertial on the empty base_link (PyBullet would otherwise give it 1 kg).
+    Visuals are untouched.
+    """
+    with open(urdf_path) as fh:
+        text = fh.read()
+    if sphere_wheels:
+        def repl(m):
+            block = m.group(0)
+            radius = re.search(r'<cylinder radius="([0-9.]+)"', block.split("<collision>")[1]).group(1)
+            return re.sub(r"<collision>.*?</collision>",
+                          f'<collision><geometry><sphere radius="{radius}"/></geometry></collision>', block,
+                          flags=re.S)
+        text = re.sub(r'<link name="(left|right)_wheel_(front|back)">.*?</link>', repl, text, flags=re.S)
+    inertial = (f'<link name="base_link"><inertial><mass value="{base_mass}"/>'
+                '<inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial></link>')
+    text = re.sub(r'<link name="base_link"\s*/>', inertial, text)
+    return text
+
+
+class BulletBackend(PhysicsBackend):
+    """PyBullet in DIRECT mode (headless); one private physics client per instance."""
+
+    def __init__(self, time_step=1.0 / 240.0, gravity=1.62, solver_iterations=50, renderer="egl", gui=False):
+        import pybullet
+        from pybullet_utils import bullet_client
+        self.pb = pybullet
+        self.p = bullet_client.BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self.time_step = float(time_step)
+        self.p.setGravity(0.0, 0.0, -float(gravity))
+        self.p.setPhysicsEngineParameter(fixedTimeStep=self.time_step, numSolverIterations=int(solver_iterations),
+                                         deterministicOverlappingPairs=1)
+        self.renderer = "tiny"
+        if renderer == "egl":
+            self.renderer = "egl" if self._load_egl() else "tiny"
+        elif renderer != "tiny":
+            raise ValueError(f"renderer must be 'egl' or 'tiny', got {renderer!r}")
+        self._tmp = tempfile.TemporaryDirectory(prefix="ezsim_")
+        self.terrain = None
+        self.rover = None
+        self.obstacle_handles = []
+        self._closed = False
+
+    def _load_egl(self):
+        spec = importlib.util.find_spec("eglRenderer")
+        if spec is None or spec.origin is None:
+            return False
+        return self.p.loadPlugin(spec.origin, "_eglRendererPlugin") >= 0
+
+    # --- world -------------------------------------------------------------------------------------------
+    def add_terrain(self, heights, cell_m, origin_xy, texture=None, friction=1.0):
+        p = self.p
+        h = np.ascontiguousarray(heights, dtype=np.float32)
+        ny, nx = h.shape
+        tex_id = -1
+        if texture is not None:
+            # EGL: every texture must be loaded before the heightfield exists (pybullet_notes.md).
+            # PyBullet drapes image row 0 over the terrain's +y edge, so store the texture flipped.
+            path = os.path.join(self._tmp.name, "terrain.png")
+            import cv2
+            cv2.imwrite(path, np.ascontiguousarray(texture[::-1, :, ::-1]))
+            tex_id = p.loadTexture(path)
+        shape = p.createCollisionShape(p.GEOM_HEIGHTFIELD, meshScale=[cell_m, cell_m, 1.0],
+                                       heightfieldData=h.ravel(), numHeightfieldRows=nx, numHeightfieldColumns=ny)
+        centre = [origin_xy[0] + (nx - 1) * cell_m / 2.0, origin_xy[1] + (ny - 1) * cell_m / 2.0,
+                  (float(h.min()) + float(h.max())) / 2.0]
+        self.terrain = p.createMultiBody(0, shape, basePosition=centre)
+        p.changeDynamics(self.terrain, -1, lateralFriction=float(friction))
+        p.changeVisualShape(self.terrain, -1, rgbaColor=[1, 1, 1, 1],
+                            **({"textureUniqueId": tex_id} if tex_id >= 0 else {}))
+        return self.terrain
+
+    def add_box(self, center, size, yaw=0.0, rgba=RGBA_BOX):
+        p = self.p
+        half = [s / 2.0 for s in size]
+        col = p.createCollisionShape(p.GEOM_BOX, halfExtents=half)
+        vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba))
+        body = p.createMultiBody(0, col, vis, basePosition=list(center),
+                                 baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]))
+        self.obstacle_handles.append(body)
+        return body
+
+    def add_convex(self, center, vertices, yaw=0.0, rgba=RGBA_BOULDER):
+        p = self.p
+        verts = np.asarray(vertices, dtype=float)
+        col = p.createCollisionShape(p.GEOM_MESH, vertices=verts.tolist())
+        # EGL cannot draw meshes given by vertices=; write the hull as an OBJ (pybullet_notes.md).
+        path = os.path.join(self._tmp.name, f"rock{len(self.obstacle_handles)}.obj")
+        write_hull_obj(path, verts)
+        vis = p.createVisualShape(p.GEOM_MESH, fileName=path, rgbaColor=list(rgba))
+        body = p.createMultiBody(0, col, vis, basePosition=list(center),
+                                 baseOrientation=p.getQuaternionFromEuler([0, 0, yaw]))
+        self.obstacle_handles.append(body)
+        return body
+
+    # --- rover -------------------------------------------------------------------------------------------
+    def load_rover(self, urdf_text, params):
+        p = self.p
+        path = os.path.join(self._tmp.name, "rover.urdf")
+        with open(path, "w") as fh:
+            fh.write(urdf_text)
+        self.rover = p.loadURDF(path, [0, 0, 1], flags=p.URDF_USE_INERTIA_FROM_FILE | p.URDF_MERGE_FIXED_LINKS)
+        self.joint_index = {}
+        for j in range(p.getNumJoints(self.rover)):
+            info = p.getJointInfo(self.rover, j)
+            self.joint_index[info[1].decode()] = j
+        missing = [n for n in WHEELS + ARMS + DRUMS if n not in self.joint_index]
+        if missing:
+            raise ValueError(f"rover URDF lacks joints {missing}")
+        self.wheel_idx = [self.joint_index[n] for n in WHEELS]
+        dyn = p.getDynamicsInfo(self.rover, -1)
+        self._com_in_link = (tuple(dyn[3]), tuple(dyn[4]))   # base COM frame relative to base_link
+        self._link_in_com = p.invertTransform(*self._com_in_link)
+        for j in self.wheel_idx:
+            p.changeDynamics(self.rover, j, lateralFriction=float(params.get("wheel_friction", 1.0)),
+                             contactStiffness=float(params.get("contact_stiffness", 3e4)),
+                             contactDamping=float(params.get("contact_damping", 1300.0)),
+                             anisotropicFriction=[1.0, float(params.get("wheel_anisotropy", 1.0)), 1.0])
+        # Every URDF joint starts with a braking velocity motor: release all of them, the simulator servoes.
+        p.setJointMotorControlArray(self.rover, list(self.joint_index.values()), p.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(self.joint_index))
+        return self.rover
+
+    def reset_rover(self, position, quat, joint_positions=None):
+        p = self.p
+        com_pos, com_orn = p.multiplyTransforms(list(position), list(quat), *self._com_in_link)
+        p.resetBasePositionAndOrientation(self.rover, com_pos, com_orn)
+        p.resetBaseVelocity(self.rover, [0, 0, 0], [0, 0, 0])
+        for name, j in self.joint_index.items():
+            angle = 0.0 if joint_positions is None else float(joint_positions.get(name, 0.0))
+            p.resetJointState(self.rover, j, angle, 0.0)
+
+    def set_wheel_velocities(self, targets, max_torque):
+        self.p.setJointMotorControlArray(self.rover, self.wheel_idx, self.pb.VELOCITY_CONTROL,
+                                         targetVelocities=[float(v) for v in targets],
+                                         forces=[float(max_torque)] * 4)
+
+    def set_joint_positions(self, names, targets, max_velocity, max_force):
+        for n, t in zip(names, targets):
+            self.p.setJointMotorControl2(self.rover, self.joint_index[n], self.pb.POSITION_CONTROL,
+                                         targetPosition=float(t), maxVelocity=float(max_velocity),
+                                         force=float(max_force))
+
+    def set_joint_velocities(self, names, targets, max_force):
+        self.p.setJointMotorControlArray(self.rover, [self.joint_index[n] for n in names],
+                                         self.pb.VELOCITY_CONTROL, targetVelocities=[float(t) for t in targets],
+                                         forces=[float(max_force)] * len(names))
+
+    def step(self):
+        self.p.stepSimulation()
+
+    # --- state -------------------------------------------------------------------------------------------
+    def base_state(self):
+        p = self.p
+        com_pos, com_orn = p.getBasePositionAndOrientation(self.rover)
+        pos, orn = p.multiplyTransforms(com_pos, com_orn, *self._link_in_com)
+        v, w = p.getBaseVelocity(self.rover)
+        v = np.asarray(v) + np.cross(w, np.asarray(pos) - np.asarray(com_pos))
+        return np.asarray(pos), np.asarray(orn), v, np.asarray(w)
+
+    def joint_states(self, names):
+        states = self.p.getJointStates(self.rover, [self.joint_index[n] for n in names])
+        return (np.array([s[0] for s in states]), np.array([s[1] for s in states]),
+                np.array([s[3] for s in states]))
+
+    def wheel_normal_forces(self):
+        p = self.p
+        out = np.zeros(4)
+        for k, j in enumerate(self.wheel_idx):
+            pts = p.getContactPoints(bodyA=self.rover, linkIndexA=j)
+            if pts:
+                out[k] = sum(c[9] for c in pts)
+        return out
+
+    def obstacle_contacts(self):
+        obst = set(self.obstacle_handles)
+        names = {j: n for n, j in self.joint_index.items()}
+        out = []
+        for c in self.p.getContactPoints(bodyA=self.rover):
+            if c[2] in obst:
+                out.append({"link": names.get(c[3], "base_link"), "obstacle": self.obstacle_handles.index(c[2]),
+                            "position": np.asarray(c[5]), "normal_force": float(c[9])})
+        return out
+
+    def ray_test(self, origins, ends):
+        origins = np.asarray(origins, dtype=float).reshape(-1, 3)
+        ends = np.asarray(ends, dtype=float).reshape(-1, 3)
+        frac = np.ones(len(origins))
+        pos = np.full((len(origins), 3), np.nan)
+        hit = np.full(len(origins), -1, dtype=int)
+        for s in range(0, len(origins), 16000):   # rayTestBatch: at most ~16k rays per call
+            res = self.p.rayTestBatch(np.ascontiguousarray(origins[s:s + 16000]),
+                                      np.ascontiguousarray(ends[s:s + 16000]), numThreads=0)
+            if not res:
+                continue
+            ids, _, fr, hp, _ = zip(*res)     # transpose the result tuples in C, no per-ray Python code
+            hit[s:s + len(res)] = ids
+            frac[s:s + len(res)] = fr
+            pos[s:s + len(res)] = hp
+        pos[hit < 0] = np.nan
+        frac[hit < 0] = 1.0
+        return frac, pos, hit
+
+    # --- rendering (PyBullet-specific; an ODE backend may keep a render-only Bullet client) ------------------
+    def render(self, width, height, view_matrix, projection_matrix):
+        """(rgb (H, W, 3) uint8, depth buffer (H, W) float32 in [0, 1])."""
+        p = self.p
+        flags = p.ER_NO_SEGMENTATION_MASK
+        kind = p.ER_BULLET_HARDWARE_OPENGL if self.renderer == "egl" else p.ER_TINY_RENDERER
+        _, _, rgba, zbuf, _ = p.getCameraImage(int(width), int(height), view_matrix, projection_matrix,
+                                               renderer=kind, flags=flags, shadow=0,
+                                               lightDirection=[-0.5, -0.6, 0.6])
+        rgba = np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)
+        zbuf = np.asarray(zbuf, dtype=np.float32).reshape(height, width)
+        return rgba[:, :, :3], zbuf
+
+    def close(self):
+        if not self._closed:
+            self._closed = True
+            try:
+                self.p.disconnect()
+            except Exception:
+                pass
+            self._tmp.cleanup()
+
+
+def write_hull_obj(path, vertices):
+    """Write the convex hull of `vertices` as an OBJ with outward faces and per-face normals."""
+    from scipy.spatial import ConvexHull
+    v = np.asarray(vertices, dtype=float)
+    hull = ConvexHull(v)
+    faces = hull.simplices.copy()
+    a, b, c = v[faces[:, 0]], v[faces[:, 1]], v[faces[:, 2]]
+    n = np.cross(b - a, c - a)
+    centre = v.mean(axis=0)
+    flip = np.einsum("ij,ij->i", n, (a + b + c) / 3.0 - centre) < 0
+    faces[flip] = faces[flip][:, ::-1]
+    n[flip] *= -1
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    k = np.arange(1, len(faces) + 1)[:, None]
+    fidx = np.stack([faces[:, 0] + 1, k[:, 0], faces[:, 1] + 1, k[:, 0], faces[:, 2] + 1, k[:, 0]], axis=1)
+    with open(path, "w") as fh:
+        fh.write("# convex rock\n")
+        np.savetxt(fh, v, fmt="v %.5f %.5f %.5f")
+        np.savetxt(fh, n, fmt="vn %.5f %.5f %.5f")
+        np.savetxt(fh, fidx, fmt="f %d//%d %d//%d %d//%d")
+

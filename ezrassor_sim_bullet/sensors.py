@@ -1,0 +1,230 @@
+"""Sensor models of the simulated rover: pure numpy (no pybullet, no rospy), so they are testable alone.
+
+- camera intrinsics per renderer, depth-buffer -> metric z-depth, view/projection matrices, optional noise;
+- IMU: orientation, body angular velocity, specific force (includes +g on z at rest), gaussian noise;
+- wheel odometry integrated from measured wheel speeds with the nominal geometry (drifts with slip);
+- regolith slip: Janosi-Hanamoto shear law, slip ratio from the traction a wheel delivers.
+"""
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from ezrassor_autonomy.geometry import quat_from_rpy, quat_multiply, rotation_matrix, transform_matrix
+
+# Camera mount from urdf/ezrassor.urdf (depth_camera_joint, depth_camera_optical_joint).
+CAMERA_XYZ = (0.40, 0.0, 0.35)
+CAMERA_PITCH = 0.2705260
+OPTICAL_RPY = (-math.pi / 2, 0.0, -math.pi / 2)
+
+
+def camera_intrinsics(width, height, hfov_rad, renderer):
+    """3x3 K of PyBullet's pinhole for a horizontal FOV. Principal point depends on the renderer
+    (measured, pybullet_notes.md): EGL ((W-1)/2, (H-1)/2), TinyRenderer (W/2, H/2-1)."""
+    f = (width / 2.0) / math.tan(hfov_rad / 2.0)
+    if renderer == "egl":
+        cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    elif renderer == "tiny":
+        cx, cy = width / 2.0, height / 2.0 - 1.0
+    else:
+        raise ValueError(f"unknown renderer {renderer!r}")
+    return np.array([[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]])
+
+
+def vertical_fov_deg(width, height, hfov_rad):
+    return math.degrees(2.0 * math.atan(math.tan(hfov_rad / 2.0) * height / width))
+
+
+def T_base_optical():
+    """4x4 pose of depth_camera_optical_frame in base_link."""
+    q_cam = quat_from_rpy(0.0, CAMERA_PITCH, 0.0)
+    q_opt = quat_multiply(q_cam, quat_from_rpy(*OPTICAL_RPY))
+    return transform_matrix(CAMERA_XYZ, q_opt)
+
+
+def depth_from_zbuffer(zbuf, near, far):
+    """Metric z-depth (along the optical axis) from OpenGL depth in [0, 1]; no return -> NaN."""
+    zb = np.asarray(zbuf, dtype=np.float32)
+    depth = (far * near) / (far - (far - near) * zb)
+    depth = depth.astype(np.float32)
+    # EGL clears to 1.0, TinyRenderer to 0.99999994 (the float32 just below 1): both mean no return.
+    depth[zb >= np.nextafter(np.float32(1.0), np.float32(0.0))] = np.nan
+    return depth
+
+
+def view_matrix_gl(T_world_optical):
+    """Column-major OpenGL view matrix (16 floats) from the optical frame pose (z forward, x right, y down)."""
+    R = T_world_optical[:3, :3]
+    t = T_world_optical[:3, 3]
+    # OpenGL camera: x right, y up, z backwards = optical with y and z negated.
+    Rgl = R * np.array([1.0, -1.0, -1.0])
+    V = np.eye(4)
+    V[:3, :3] = Rgl.T
+    V[:3, 3] = -Rgl.T @ t
+    return V.T.ravel().tolist()
+
+
+def projection_matrix_gl(width, height, hfov_rad, near, far):
+    """Column-major OpenGL projection (same as pybullet.computeProjectionMatrixFOV with the vertical fov)."""
+    aspect = width / height
+    t = math.tan(math.radians(vertical_fov_deg(width, height, hfov_rad)) / 2.0)
+    P = np.zeros((4, 4))
+    P[0, 0] = 1.0 / (aspect * t)
+    P[1, 1] = 1.0 / t
+    P[2, 2] = (near + far) / (near - far)
+    P[2, 3] = 2.0 * near * far / (near - far)
+    P[3, 2] = -1.0
+    return P.T.ravel().tolist()
+
+
+def add_depth_noise(depth, rng, std_at_1m):
+    """Gaussian depth noise growing with z^2 (structured-light/stereo-like): sigma = std_at_1m * z^2."""
+    if std_at_1m <= 0:
+        return depth
+    noisy = depth + rng.standard_normal(depth.shape).astype(np.float32) * np.float32(std_at_1m) * depth * depth
+    return noisy.astype(np.float32)
+
+
+def pixel_rays(width, height, K):
+    """Unit-z ray directions (H, W, 3) in the optical frame for every pixel centre."""
+    u = np.arange(width, dtype=np.float64)
+    v = np.arange(height, dtype=np.float64)
+    uu, vv = np.meshgrid(u, v)
+    return np.stack([(uu - K[0, 2]) / K[0, 0], (vv - K[1, 2]) / K[1, 1], np.ones_like(uu)], axis=-1)
+
+
+@dataclass
+class ImuReading:
+    stamp: float
+    orientation: np.ndarray          # xyzw, world
+    angular_velocity: np.ndarray     # body, rad/s
+    linear_acceleration: np.ndarray  # body, m/s^2, specific force (+g on z when level and at rest)
+    orientation_covariance: np.ndarray
+    angular_velocity_covariance: np.ndarray
+    linear_acceleration_covariance: np.ndarray
+
+
+class ImuModel:
+    """Specific force from the mean world acceleration since the previous reading (a sampled, anti-aliased
+    accelerometer), minus gravity, rotated into the body; gaussian noise on rates and accelerations."""
+
+    def __init__(self, gravity=1.62, noise_std=0.05, orientation_noise_std=0.0, rng=None):
+        self.g = np.array([0.0, 0.0, -float(gravity)])
+        self.noise = float(noise_std)
+        self.onoise = float(orientation_noise_std)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self._last = None   # (t, v_world)
+
+    def reset(self):
+        self._last = None
+
+    def sample(self, t, quat, v_world, w_world):
+        R = rotation_matrix(quat)
+        v_world = np.asarray(v_world, dtype=float)
+        if self._last is None or t - self._last[0] <= 1e-9:
+            a_world = np.zeros(3)
+        else:
+            a_world = (v_world - self._last[1]) / (t - self._last[0])
+        self._last = (t, v_world.copy())
+        f_body = R.T @ (a_world - self.g)
+        w_body = R.T @ np.asarray(w_world, dtype=float)
+        q = np.asarray(quat, dtype=float)
+        if self.onoise > 0:
+            dq = quat_from_rpy(*(self.rng.standard_normal(3) * self.onoise))
+            q = quat_multiply(q, dq)
+        if self.noise > 0:
+            f_body = f_body + self.rng.standard_normal(3) * self.noise
+            w_body = w_body + self.rng.standard_normal(3) * self.noise
+        var = max(self.noise ** 2, 1e-9)
+        return ImuReading(t, q, w_body, f_body, np.eye(3) * max(self.onoise ** 2, 1e-9), np.eye(3) * var,
+                          np.eye(3) * var)
+
+
+@dataclass
+class OdometryReading:
+    stamp: float
+    x: float
+    y: float
+    yaw: float
+    v: float          # body forward speed, m/s
+    w: float          # yaw rate, rad/s
+    distance: float   # path length integrated, m
+
+    @property
+    def position(self):
+        return np.array([self.x, self.y, 0.0])
+
+    @property
+    def quaternion(self):
+        return np.array([0.0, 0.0, math.sin(self.yaw / 2), math.cos(self.yaw / 2)])
+
+
+class WheelOdometry:
+    """diff_drive_controller-style planar odometry from measured wheel speeds (rad/s) with nominal geometry:
+    v = r (wl + wr) / 2, w = r (wr - wl) / track, midpoint integration. Starts at the given pose."""
+
+    def __init__(self, track=0.57, radius=0.18, x=0.0, y=0.0, yaw=0.0):
+        self.track = float(track)
+        self.radius = float(radius)
+        self.reset(x, y, yaw)
+
+    def reset(self, x=0.0, y=0.0, yaw=0.0, t=0.0):
+        self.x, self.y, self.yaw = float(x), float(y), float(yaw)
+        self.v = self.w = 0.0
+        self.distance = 0.0
+        self.t = float(t)
+
+    def update(self, dt, wheel_speeds):
+        """wheel_speeds: (4,) rad/s in WHEELS order (left front, left back, right front, right back)."""
+        ws = np.asarray(wheel_speeds, dtype=float)
+        wl = 0.5 * (ws[0] + ws[1])
+        wr = 0.5 * (ws[2] + ws[3])
+        self.v = self.radius * (wl + wr) / 2.0
+        self.w = self.radius * (wr - wl) / self.track
+        mid = self.yaw + 0.5 * self.w * dt
+        self.x += self.v * dt * math.cos(mid)
+        self.y += self.v * dt * math.sin(mid)
+        self.yaw = math.atan2(math.sin(self.yaw + self.w * dt), math.cos(self.yaw + self.w * dt))
+        self.distance += abs(self.v) * dt
+        self.t += dt
+
+    def reading(self):
+        return OdometryReading(self.t, self.x, self.y, self.yaw, self.v, self.w, self.distance)
+
+
+class RegolithSlip:
+    """Longitudinal slip of wheels in regolith (Janosi-Hanamoto shear): a wheel delivering a traction
+    coefficient c = F / N shears the soil by j = s * L, with c = c_max (1 - exp(-j / K)), so
+    s = -(K / L) ln(1 - c / c_max). The rigid-contact physics then rolls the wheel at (1 - s) of the encoder
+    speed. Parameters (anchors.md sec. 7): K = 0.0178 m shear modulus, c_max = tan(42 deg), L contact length.
+    """
+
+    def __init__(self, shear_modulus=0.0178, contact_length=0.08, friction_angle_deg=42.0, max_slip=0.6,
+                 time_constant=0.15, enabled=True):
+        self.K = float(shear_modulus)
+        self.L = float(contact_length)
+        self.cmax = math.tan(math.radians(friction_angle_deg))
+        self.max_slip = float(max_slip)
+        self.tau = float(time_constant)
+        self.enabled = bool(enabled)
+        self.ratio = np.zeros(4)
+
+    def reset(self):
+        self.ratio = np.zeros(4)
+
+    def update(self, dt, torques, normal_forces, wheel_radius, directions):
+        """Low-pass the per-wheel traction coefficient; torques and directions (sign of commanded speed)."""
+        if not self.enabled:
+            return
+        n = np.maximum(np.asarray(normal_forces, dtype=float), 1.0)
+        c = np.asarray(torques, dtype=float) * np.sign(directions) / (wheel_radius * n)
+        c = np.where(np.asarray(normal_forces) > 0.5, c, self.ratio)   # airborne wheel: keep the last value
+        a = dt / (self.tau + dt)
+        self.ratio += a * (np.clip(c, 0.0, self.cmax) - self.ratio)
+
+    def slip(self):
+        """Slip ratio per wheel in [0, max_slip]."""
+        if not self.enabled:
+            return np.zeros(4)
+        x = np.clip(self.ratio / self.cmax, 0.0, 0.999)
+        return np.clip(-(self.K / self.L) * np.log1p(-x), 0.0, self.max_slip)

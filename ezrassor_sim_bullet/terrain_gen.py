@@ -1,0 +1,389 @@
+"""Terrain and scene generation: named test worlds, a seeded procedural lunar generator, DEM worlds.
+
+Pure numpy (no pybullet, no rospy). A `WorldSpec` is the single source of ground truth shared by the
+simulator, tests, Park Ranger and navigation trials: the height grid it built, the obstacle list, the
+spawn pose and the goal, plus the regolith albedo texture the renderer drapes over the terrain.
+
+Grid convention: heights[j, i], row j along +y (north), column i along +x (east); sample (i, j) sits at
+world (origin_x + i * cell_m, origin_y + j * cell_m).
+"""
+from dataclasses import dataclass, field
+import math
+
+import numpy as np
+
+WORLD_NAMES = ("flat", "box_hole", "slope", "course50", "moon", "dem")
+
+
+@dataclass
+class Obstacle:
+    """One ground-truth obstacle.
+
+    kind: "box" (size = (sx, sy, sz), yaw), "boulder" (radius = bounding radius, vertices = convex hull points
+    relative to the centre), "crater" (radius = rim radius, depth = floor below the surrounding surface),
+    "hole" (radius, depth; vertical-walled pit). x, y, z is the centre: for boxes and boulders the body
+    centre, for craters and holes the undisturbed surface height at the centre.
+    """
+    kind: str
+    x: float
+    y: float
+    z: float
+    size: tuple = None
+    radius: float = None
+    depth: float = None
+    yaw: float = 0.0
+    vertices: np.ndarray = None
+    rim_height: float = 0.0
+
+    @property
+    def xy(self):
+        return np.array([self.x, self.y])
+
+    def footprint_radius(self):
+        """Radius of a circle around (x, y) that contains the obstacle's footprint."""
+        if self.kind == "box":
+            return 0.5 * math.hypot(self.size[0], self.size[1])
+        return float(self.radius)
+
+
+@dataclass
+class WorldSpec:
+    name: str
+    seed: int
+    heights: np.ndarray          # float32 [ny, nx] metres
+    cell_m: float
+    origin_xy: tuple             # world (x, y) of heights[0, 0]
+    obstacles: list = field(default_factory=list)
+    start: tuple = (0.0, 0.0, 0.0)   # x, y, yaw
+    goal: tuple = None
+    texture: np.ndarray = None   # uint8 [th, tw, 3] albedo; texture row r <-> y (row 0 at origin_y), col <-> x
+    friction: float = 1.0        # terrain friction coefficient (multiplied by the wheel's in Bullet)
+
+    @property
+    def shape(self):
+        return self.heights.shape
+
+    @property
+    def extent(self):
+        """(xmin, xmax, ymin, ymax) of the grid."""
+        ny, nx = self.heights.shape
+        x0, y0 = self.origin_xy
+        return (x0, x0 + (nx - 1) * self.cell_m, y0, y0 + (ny - 1) * self.cell_m)
+
+    def grid_xy(self):
+        """World x (nx,) and y (ny,) coordinates of the grid columns and rows."""
+        ny, nx = self.heights.shape
+        return (self.origin_xy[0] + np.arange(nx) * self.cell_m,
+                self.origin_xy[1] + np.arange(ny) * self.cell_m)
+
+    def height_at(self, x, y):
+        """Bilinear terrain height at world (x, y) (scalars or arrays); clamped at the grid border."""
+        return bilinear(self.heights, self.cell_m, self.origin_xy, x, y)
+
+    def obstacles_of(self, kind):
+        return [o for o in self.obstacles if o.kind == kind]
+
+
+def bilinear(heights, cell_m, origin_xy, x, y):
+    h = np.asarray(heights, dtype=np.float64)
+    ny, nx = h.shape
+    scalar = np.isscalar(x) and np.isscalar(y)
+    fx = np.clip((np.asarray(x, dtype=float) - origin_xy[0]) / cell_m, 0.0, nx - 1.000001)
+    fy = np.clip((np.asarray(y, dtype=float) - origin_xy[1]) / cell_m, 0.0, ny - 1.000001)
+    i0 = np.floor(fx).astype(int)
+    j0 = np.floor(fy).astype(int)
+    tx = fx - i0
+    ty = fy - j0
+    v = (h[j0, i0] * (1 - tx) * (1 - ty) + h[j0, i0 + 1] * tx * (1 - ty)
+         + h[j0 + 1, i0] * (1 - tx) * ty + h[j0 + 1, i0 + 1] * tx * ty)
+    return float(v) if scalar else v
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Building blocks
+
+def _grid(size_x, size_y, cell_m):
+    nx = int(round(size_x / cell_m)) + 1
+    ny = int(round(size_y / cell_m)) + 1
+    origin = (-(nx - 1) * cell_m / 2.0, -(ny - 1) * cell_m / 2.0)
+    return nx, ny, origin
+
+
+def fractal_noise(rng, shape, cell_m, beta=2.5, lmin=1.0, lmax=None):
+    """Zero-mean, unit-std noise with power spectrum ~ f^-beta between wavelengths lmin..lmax metres."""
+    ny, nx = shape
+    white = rng.standard_normal((ny, nx))
+    fy = np.fft.fftfreq(ny, d=cell_m)[:, None]
+    fx = np.fft.rfftfreq(nx, d=cell_m)[None, :]
+    f = np.hypot(fx, fy)
+    amp = np.zeros_like(f)
+    fmin = 0.0 if lmax is None else 1.0 / lmax
+    band = (f > max(fmin, 1e-9)) & (f <= 1.0 / lmin)
+    amp[band] = f[band] ** (-beta / 2.0)
+    out = np.fft.irfft2(np.fft.rfft2(white) * amp, s=(ny, nx))
+    sd = out.std()
+    return out / sd if sd > 0 else out
+
+
+def crater_profile(r_norm, depth, rim_height):
+    """Height of a bowl crater with a raised rim vs. radius in units of the rim radius (arrays ok).
+
+    Inside: parabolic bowl from -depth at the centre to +rim_height at the rim. Outside: the rim ejecta
+    decays as (R/r)^3. The undisturbed surface is 0.
+    """
+    r = np.asarray(r_norm, dtype=float)
+    inside = -depth + (depth + rim_height) * r ** 2
+    outside = rim_height * np.clip(r, 1.0, None) ** -3
+    return np.where(r < 1.0, inside, outside)
+
+
+def add_crater(heights, cell_m, origin_xy, cx, cy, radius, depth, rim_height):
+    """Add a crater in place (only a local window is touched, vectorised). Returns the obstacle record."""
+    ny, nx = heights.shape
+    reach = radius * 3.0
+    i0 = max(0, int((cx - reach - origin_xy[0]) / cell_m))
+    i1 = min(nx, int((cx + reach - origin_xy[0]) / cell_m) + 2)
+    j0 = max(0, int((cy - reach - origin_xy[1]) / cell_m))
+    j1 = min(ny, int((cy + reach - origin_xy[1]) / cell_m) + 2)
+    if i0 >= i1 or j0 >= j1:
+        return None
+    surface = float(bilinear(heights, cell_m, origin_xy, cx, cy))
+    xs = origin_xy[0] + np.arange(i0, i1) * cell_m
+    ys = origin_xy[1] + np.arange(j0, j1) * cell_m
+    r = np.hypot(xs[None, :] - cx, ys[:, None] - cy) / radius
+    heights[j0:j1, i0:i1] += crater_profile(r, depth, rim_height).astype(heights.dtype)
+    return Obstacle("crater", float(cx), float(cy), surface, radius=float(radius), depth=float(depth),
+                    rim_height=float(rim_height))
+
+
+def add_hole(heights, cell_m, origin_xy, cx, cy, radius, depth):
+    """Cut a vertical-walled circular pit `depth` below the local surface. Returns the obstacle record."""
+    xs, ys = (origin_xy[0] + np.arange(heights.shape[1]) * cell_m,
+              origin_xy[1] + np.arange(heights.shape[0]) * cell_m)
+    mask = np.hypot(xs[None, :] - cx, ys[:, None] - cy) <= radius
+    surface = float(bilinear(heights, cell_m, origin_xy, cx, cy))
+    heights[mask] = surface - depth
+    return Obstacle("hole", float(cx), float(cy), surface, radius=float(radius), depth=float(depth))
+
+
+def boulder_vertices(rng, radius, n=48, roughness=0.18, flatten=0.7):
+    """Points of an irregular rock (convex hull taken by the physics engine), centred, within `radius`."""
+    d = rng.standard_normal((n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    scale = 1.0 + roughness * rng.uniform(-1.0, 1.0, size=(n, 1))
+    axes = np.array([1.0, rng.uniform(0.7, 1.0), flatten * rng.uniform(0.8, 1.1)])
+    v = d * scale * axes
+    v *= radius / np.max(np.linalg.norm(v, axis=1))
+    return v.astype(np.float64)
+
+
+def make_boulder(rng, spec_heights, cell_m, origin_xy, x, y, radius, burial=0.3):
+    verts = boulder_vertices(rng, radius)
+    ground = float(bilinear(spec_heights, cell_m, origin_xy, x, y))
+    zmin = verts[:, 2].min()
+    z = ground - zmin - burial * (verts[:, 2].max() - zmin)
+    return Obstacle("boulder", float(x), float(y), float(z), radius=float(radius), vertices=verts,
+                    yaw=float(rng.uniform(-math.pi, math.pi)))
+
+
+def power_law_sizes(rng, n, rmin, rmax, alpha):
+    """n radii with cumulative distribution N(>r) ~ r^-alpha, truncated to [rmin, rmax]."""
+    u = rng.uniform(0.0, 1.0, size=n)
+    a, b = rmin ** -alpha, rmax ** -alpha
+    return (a - u * (a - b)) ** (-1.0 / alpha)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Texture
+
+def regolith_texture(spec, rng, px_per_m=None, max_px=2048, sun_az_deg=135.0, sun_el_deg=25.0):
+    """Procedural regolith albedo (uint8 RGB) for `spec`: grain, small rocks, crater and hill shading.
+
+    Texture row r is along +y (row 0 at the grid's origin_y), column along +x; the renderer backend flips it
+    as its uv convention needs. Resolution: px_per_m (default: as fine as max_px allows).
+    """
+    xmin, xmax, ymin, ymax = spec.extent
+    sx, sy = xmax - xmin, ymax - ymin
+    if px_per_m is None:
+        px_per_m = max_px / max(sx, sy)
+    tw = int(min(max_px, max(64, round(sx * px_per_m))))
+    th = int(min(max_px, max(64, round(sy * px_per_m))))
+    tcell = sx / (tw - 1)
+    # multi-scale albedo noise: large patches (mare-like albedo variation) + fine grain
+    patches = fractal_noise(rng, (th, tw), tcell, beta=2.2, lmin=0.5, lmax=20.0)
+    grain = rng.standard_normal((th, tw))
+    albedo = 0.50 + 0.06 * patches + 0.07 * grain
+    # small rocks: dark and bright specks of 1-4 texels
+    n_rocks = int(th * tw * 0.004)
+    ri = rng.integers(0, th, n_rocks)
+    ci = rng.integers(0, tw, n_rocks)
+    albedo[ri, ci] += rng.choice([-0.25, 0.2], n_rocks)
+    big = rng.random(n_rocks) < 0.3
+    albedo[np.clip(ri[big] + 1, 0, th - 1), ci[big]] += rng.choice([-0.2, 0.15], int(big.sum()))
+    albedo[ri[big], np.clip(ci[big] + 1, 0, tw - 1)] += rng.choice([-0.2, 0.15], int(big.sum()))
+    # hill/crater shading baked in from the terrain (the renderer's own lighting is weak and flat)
+    xs = xmin + np.arange(tw) * tcell
+    ys = ymin + np.arange(th) * (sy / (th - 1))
+    hz = spec.height_at(xs[None, :], ys[:, None])
+    gy, gx = np.gradient(hz, sy / (th - 1), tcell)
+    az, el = math.radians(sun_az_deg), math.radians(sun_el_deg)
+    sun = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    n = np.stack([-gx, -gy, np.ones_like(gx)], axis=-1)
+    n /= np.linalg.norm(n, axis=-1, keepdims=True)
+    shade = np.clip(n @ sun, 0.0, 1.0) / sun[2]
+    albedo *= 0.55 + 0.45 * np.clip(shade, 0.0, 1.6)
+    # crater rims and ejecta are brighter (fresher material)
+    ycell = sy / (th - 1)
+    for o in spec.obstacles:
+        if o.kind == "crater":
+            reach = 2.0 * o.radius
+            i0, i1 = max(0, int((o.x - reach - xmin) / tcell)), min(tw, int((o.x + reach - xmin) / tcell) + 2)
+            j0, j1 = max(0, int((o.y - reach - ymin) / ycell)), min(th, int((o.y + reach - ymin) / ycell) + 2)
+            if i0 < i1 and j0 < j1:
+                r = np.hypot(xs[None, i0:i1] - o.x, ys[j0:j1, None] - o.y) / o.radius
+                albedo[j0:j1, i0:i1] += 0.08 * np.exp(-((r - 1.0) / 0.35) ** 2)
+    v = np.clip(albedo, 0.02, 1.0) * 255.0
+    rgb = np.stack([v * 1.0, v * 0.98, v * 0.94], axis=-1)
+    return np.clip(rgb, 0, 255).astype(np.uint8)
+
+
+# ----------------------------------------------------------------------------------------------------------
+# Named worlds
+
+def _finish(spec, rng, texture=True):
+    spec.heights = spec.heights.astype(np.float32)
+    if texture:
+        spec.texture = regolith_texture(spec, rng)
+    return spec
+
+
+def world_flat(seed=0, size_m=40.0, cell_m=0.25, texture=True):
+    rng = np.random.default_rng(seed)
+    nx, ny, origin = _grid(size_m, size_m, cell_m)
+    spec = WorldSpec("flat", seed, np.zeros((ny, nx)), cell_m, origin, start=(0.0, 0.0, 0.0))
+    return _finish(spec, rng, texture)
+
+
+def world_slope(seed=0, slope_deg=15.0, size_m=40.0, cell_m=0.25, texture=True):
+    """A plane rising along +x at slope_deg; the rover starts at x=-10 facing uphill."""
+    rng = np.random.default_rng(seed)
+    nx, ny, origin = _grid(size_m, size_m / 2.0, cell_m)
+    xs = origin[0] + np.arange(nx) * cell_m
+    h = np.tile(math.tan(math.radians(slope_deg)) * xs, (ny, 1))
+    spec = WorldSpec("slope", seed, h, cell_m, origin, start=(-10.0, 0.0, 0.0), goal=(10.0, 0.0))
+    return _finish(spec, rng, texture)
+
+
+def world_box_hole(seed=0, size_m=20.0, cell_m=0.05, box_size=(0.8, 0.8, 0.8), box_xy=(3.4, 1.0),
+                   hole_xy=(3.9, -1.1), hole_radius=0.85, hole_depth=1.0, texture=True):
+    """Flat ground, a box ahead-left and a hole ahead-right of the rover at the origin facing +x.
+
+    Defaults: a 0.8 m cube whose near face is at x = 3.0 m (1.0 m left), a 1.7 m wide, 1.0 m deep pit whose
+    near edge is at x = 3.05 m (1.1 m right). Small surface noise only in the texture (the ground is flat).
+    """
+    rng = np.random.default_rng(seed)
+    nx, ny, origin = _grid(size_m, size_m, cell_m)
+    h = np.zeros((ny, nx))
+    obstacles = [add_hole(h, cell_m, origin, hole_xy[0], hole_xy[1], hole_radius, hole_depth)]
+    bx, by = box_xy
+    obstacles.insert(0, Obstacle("box", float(bx), float(by), box_size[2] / 2.0, size=tuple(box_size)))
+    spec = WorldSpec("box_hole", seed, h, cell_m, origin, obstacles, start=(0.0, 0.0, 0.0))
+    return _finish(spec, rng, texture)
+
+
+def world_course50(seed=0, cell_m=0.2, texture=True):
+    """~50 m straight course along +x: start (-25, 0), goal (25, 0), a 1 m boulder and a 3 m crater between.
+
+    Gentle seeded undulation (0.08 m rms, wavelengths 4-30 m) and a few small craters away from the line.
+    """
+    rng = np.random.default_rng(seed)
+    nx, ny, origin = _grid(64.0, 24.0, cell_m)
+    h = 0.08 * fractal_noise(rng, (ny, nx), cell_m, beta=3.0, lmin=4.0, lmax=30.0)
+    obstacles = []
+    for cx, cy, r in ((-12.0, 6.0, 1.2), (3.0, -6.5, 1.6), (18.0, 7.0, 0.9), (-20.0, -7.0, 1.0)):
+        obstacles.append(add_crater(h, cell_m, origin, cx, cy, r, 0.18 * 2 * r * 0.5, 0.04 * 2 * r))
+    obstacles.append(add_crater(h, cell_m, origin, 10.0, -0.3, 3.0, 0.9, 0.2))
+    obstacles.append(make_boulder(rng, h, cell_m, origin, -6.0, 0.3, 1.0, burial=0.25))
+    spec = WorldSpec("course50", seed, h, cell_m, origin, obstacles, start=(-25.0, 0.0, 0.0), goal=(25.0, 0.0))
+    return _finish(spec, rng, texture)
+
+
+def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_density=0.02,
+               undulation_m=0.35, start_clear_m=3.0, texture=True):
+    """Procedural lunar patch (square, size_m): undulation, power-law craters, boulders, start, goal.
+
+    Craters: cumulative size-frequency N(>r) ~ r^-2 (equilibrium population) for r in [0.5, size/8] m,
+    crater_density per m^2, depth/diameter 0.1-0.2, rim height 0.02-0.04 D. Boulders: N(>r) ~ r^-2.5 for
+    r in [0.1, 0.7] m, boulder_density per m^2, partly buried. Nothing within start_clear_m of the start
+    (the centre) or the goal (15-25 m away in big worlds, seeded direction).
+    """
+    rng = np.random.default_rng(seed)
+    nx, ny, origin = _grid(size_m, size_m, cell_m)
+    h = undulation_m * fractal_noise(rng, (ny, nx), cell_m, beta=3.2, lmin=2.0, lmax=size_m / 2)
+    h += 0.01 * fractal_noise(rng, (ny, nx), cell_m, beta=1.0, lmin=2 * cell_m, lmax=2.0)
+    start = (0.0, 0.0, float(rng.uniform(-math.pi, math.pi)))
+    ang = rng.uniform(-math.pi, math.pi)
+    dmax = max(min(25.0, size_m / 2 - 3.0), 2.0)
+    dist = rng.uniform(min(15.0, 0.6 * dmax), dmax)
+    goal = (float(dist * math.cos(ang)), float(dist * math.sin(ang)))
+    keep = np.array([start[:2], goal])
+    area = size_m * size_m
+    obstacles = []
+    n_craters = rng.poisson(crater_density * area)
+    radii = np.sort(power_law_sizes(rng, n_craters, 0.5, size_m / 8.0, 2.0))[::-1]
+    half = size_m / 2.0
+    for r in radii:
+        for _ in range(10):
+            c = rng.uniform(-half, half, 2)
+            if np.min(np.linalg.norm(keep - c, axis=1)) > r * 1.6 + start_clear_m:
+                break
+        else:
+            continue
+        dd = rng.uniform(0.1, 0.2)
+        ob = add_crater(h, cell_m, origin, c[0], c[1], r, dd * 2 * r, rng.uniform(0.02, 0.04) * 2 * r)
+        if ob is not None:
+            obstacles.append(ob)
+    n_boulders = rng.poisson(boulder_density * area)
+    for r in power_law_sizes(rng, n_boulders, 0.1, 0.7, 2.5):
+        c = rng.uniform(-half + 1, half - 1, 2)
+        if np.min(np.linalg.norm(keep - c, axis=1)) < start_clear_m + r:
+            continue
+        obstacles.append(make_boulder(rng, h, cell_m, origin, c[0], c[1], r))
+    spec = WorldSpec("moon", seed, h, cell_m, origin, obstacles, start=start, goal=goal)
+    return _finish(spec, rng, texture)
+
+
+def world_dem(seed=0, dem=None, path=None, cell_m=None, start=None, goal=None, max_cells=512, texture=True):
+    """A world from a DEM: `dem` is a terrain.dem.Dem (or pass `path` to load one). Centred on the origin.
+
+    Grids larger than max_cells per side are decimated (the heightfield's triangle count drives render cost).
+    """
+    from ezrassor_autonomy.terrain import dem as demio
+    rng = np.random.default_rng(seed)
+    if dem is None:
+        if path is None:
+            raise ValueError("world 'dem' needs dem= or path=")
+        dem = demio.load_dem(path, cell_m=cell_m)
+    h = np.asarray(dem.heights, dtype=np.float64)
+    if not np.all(np.isfinite(h)):
+        h = np.where(np.isfinite(h), h, np.nanmin(h))
+    cell = float(dem.cell_m)
+    step = int(math.ceil(max(h.shape) / max_cells))
+    if step > 1:
+        h = h[::step, ::step]
+        cell *= step
+    h = h - np.median(h)
+    ny, nx = h.shape
+    origin = (-(nx - 1) * cell / 2.0, -(ny - 1) * cell / 2.0)
+    spec = WorldSpec("dem", seed, h, cell, origin, [], start=tuple(start) if start else (0.0, 0.0, 0.0),
+                     goal=tuple(goal) if goal else None)
+    return _finish(spec, rng, texture)
+
+
+def make_world(name, seed=0, **kwargs):
+    """Build a named world: flat, box_hole, slope (slope_deg=15), course50, moon (size_m, cell_m), dem (path)."""
+    builders = {"flat": world_flat, "box_hole": world_box_hole, "slope": world_slope,
+                "course50": world_course50, "moon": world_moon, "dem": world_dem}
+    if name not in builders:
+        raise ValueError(f"unknown world {name!r}; choose one of {', '.join(WORLD_NAMES)}")
+    return builders[name](seed=seed, **kwargs)

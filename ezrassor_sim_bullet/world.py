@@ -1,0 +1,340 @@
+"""The simulated Mini-RASSOR in a world: assembly, fixed-step stepping, actuators, sensors, ground truth.
+
+No rospy here: tests and benchmarks use this directly, `bridge_node.py` wraps it for ROS.
+See docs/SIM_API.md for the contract other subsystems rely on.
+"""
+from dataclasses import dataclass, field
+import math
+import os
+
+import numpy as np
+
+from ezrassor_autonomy.geometry import quat_from_rpy, rotation_matrix, transform_matrix
+from ezrassor_sim_bullet import sensors
+from ezrassor_sim_bullet.physics import ARMS, DRUMS, WHEELS, BulletBackend, sim_urdf_text
+
+PKG_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DEFAULT_URDF = os.path.join(PKG_ROOT, "urdf", "ezrassor.urdf")
+WHEEL_X = 0.20       # wheel joints at (+-0.20, +-0.285, 0) in base_link (urdf)
+WHEEL_Y = 0.285
+
+
+@dataclass
+class SimConfig:
+    # camera (URDF mount; Gazebo original: 74 deg HFOV, clip 0.105-10 m)
+    camera_width: int = 640
+    camera_height: int = 480
+    camera_hfov_deg: float = 74.0
+    camera_near: float = 0.105
+    camera_far: float = 10.0
+    renderer: str = "egl"            # "egl" (headless OpenGL plugin) or "tiny" (CPU); egl falls back to tiny
+    depth_noise_std: float = 0.0     # m of gaussian depth noise at 1 m range (grows with z^2); 0 = exact
+    black_sky: bool = True           # paint pixels with no return black (lunar sky)
+    # physics
+    time_step: float = 1.0 / 240.0
+    solver_iterations: int = 50
+    gravity: float = 1.62
+    sphere_wheels: bool = True       # sphere wheel collisions of the URDF radius (roll smoother on heightfields)
+    wheel_friction: float = 0.9      # wheel friction coefficient (Bullet multiplies it with the terrain's)
+    wheel_anisotropy: float = 0.35   # friction scale along the wheel axle (skid-steer turn efficiency)
+    contact_stiffness: float = 3e4   # compliant wheel contacts (N/m) keep all four wheels loaded
+    contact_damping: float = 1300.0
+    # drive
+    wheel_radius: float = 0.18       # nominal geometry for cmd_vel -> wheel speeds and for wheel odometry
+    track: float = 0.57
+    max_wheel_torque: float = 10.0   # N*m per wheel
+    max_linear_speed: float = 1.0    # m/s (diff_drive_controller limits of the original)
+    max_linear_accel: float = 1.0    # m/s^2
+    max_angular_speed: float = 2.0   # rad/s
+    max_angular_accel: float = 3.0   # rad/s^2
+    cmd_timeout: float = 0.5         # s: wheels brake when the last cmd_vel is older
+    # regolith slip (Janosi-Hanamoto), see sensors.RegolithSlip
+    slip_enabled: bool = True
+    shear_modulus: float = 0.0178
+    contact_length: float = 0.08
+    friction_angle_deg: float = 42.0
+    # arms and drums (instructions like the original: +1 up/dig, -1 down/dump)
+    arm_start: float = 1.65          # rad, raised: drums behind the camera's view
+    arm_speed: float = 0.75          # rad/s per unit instruction
+    drum_speed: float = 5.0          # rad/s per unit instruction
+    arm_torque: float = 300.0
+    drum_torque: float = 50.0
+    # IMU
+    imu_noise_std: float = 0.05      # on angular velocity (rad/s) and linear acceleration (m/s^2)
+    imu_orientation_noise_std: float = 0.0   # rad
+    seed: int = 0                    # sensor-noise seed
+    urdf_path: str = DEFAULT_URDF
+    gui: bool = False
+
+    @classmethod
+    def from_dict(cls, d):
+        known = {f for f in cls.__dataclass_fields__}
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown SimConfig keys: {sorted(unknown)}")
+        return cls(**d)
+
+
+@dataclass
+class RGBDFrame:
+    rgb: np.ndarray             # (H, W, 3) uint8
+    depth: np.ndarray           # (H, W) float32 z-depth m, NaN = no return
+    K: np.ndarray               # 3x3 intrinsics of the renderer actually used
+    T_world_optical: np.ndarray
+    T_base_optical: np.ndarray
+    stamp: float
+    renderer: str = "egl"
+
+    @property
+    def width(self):
+        return self.rgb.shape[1]
+
+    @property
+    def height(self):
+        return self.rgb.shape[0]
+
+
+@dataclass
+class GroundTruth:
+    stamp: float
+    position: np.ndarray          # base_link in world (3,)
+    quaternion: np.ndarray        # xyzw (4,)
+    linear_velocity: np.ndarray   # world (3,)
+    angular_velocity: np.ndarray  # world (3,)
+
+    @property
+    def yaw(self):
+        x, y, z, w = self.quaternion
+        return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+    @property
+    def T_world_base(self):
+        return transform_matrix(self.position, self.quaternion)
+
+
+@dataclass
+class JointStates:
+    stamp: float
+    names: list
+    positions: np.ndarray
+    velocities: np.ndarray
+    efforts: np.ndarray
+
+
+class Simulation:
+    """One headless simulated rover in a WorldSpec. Units: m, s, rad; world frame x east, y north, z up."""
+
+    def __init__(self, spec, config=None, backend=None):
+        self.spec = spec
+        self.cfg = config if config is not None else SimConfig()
+        c = self.cfg
+        self.rng = np.random.default_rng(c.seed)
+        self.backend = backend or BulletBackend(time_step=c.time_step, gravity=c.gravity,
+                                                solver_iterations=c.solver_iterations, renderer=c.renderer,
+                                                gui=c.gui)
+        self.dt = self.backend.time_step
+        self.backend.add_terrain(spec.heights, spec.cell_m, spec.origin_xy, spec.texture, spec.friction)
+        self.obstacle_handles = []
+        for o in spec.obstacles:
+            if o.kind == "box":
+                self.obstacle_handles.append(self.backend.add_box((o.x, o.y, o.z), o.size, o.yaw))
+            elif o.kind == "boulder":
+                self.obstacle_handles.append(self.backend.add_convex((o.x, o.y, o.z), o.vertices, o.yaw))
+        self.backend.load_rover(sim_urdf_text(c.urdf_path, sphere_wheels=c.sphere_wheels), {
+            "wheel_friction": c.wheel_friction, "wheel_anisotropy": c.wheel_anisotropy,
+            "contact_stiffness": c.contact_stiffness, "contact_damping": c.contact_damping})
+        self.renderer = getattr(self.backend, "renderer", c.renderer)
+        self.K = sensors.camera_intrinsics(c.camera_width, c.camera_height, math.radians(c.camera_hfov_deg),
+                                           self.renderer)
+        self.T_base_optical = sensors.T_base_optical()
+        self._proj = sensors.projection_matrix_gl(c.camera_width, c.camera_height, math.radians(c.camera_hfov_deg),
+                                                  c.camera_near, c.camera_far)
+        self.imu = sensors.ImuModel(c.gravity, c.imu_noise_std, c.imu_orientation_noise_std, self.rng)
+        self.odometry = sensors.WheelOdometry(c.track, c.wheel_radius)
+        self.slip = sensors.RegolithSlip(c.shear_modulus, c.contact_length, c.friction_angle_deg,
+                                         enabled=c.slip_enabled)
+        self.steps = 0
+        self._step_rem = 0.0
+        self.set_pose(*spec.start)
+
+    # ----- time ---------------------------------------------------------------------------------------------
+    @property
+    def time(self):
+        return self.steps * self.dt
+
+    def step(self, seconds=None):
+        """Advance by `seconds` of sim time (one physics step if None), in whole fixed steps."""
+        if seconds is None:
+            n = 1
+        else:
+            if seconds < 0 or not math.isfinite(seconds):
+                raise ValueError(f"step seconds must be finite and >= 0, got {seconds}")
+            x = seconds / self.dt + self._step_rem
+            n = int(math.floor(x + 1e-9))
+            self._step_rem = max(0.0, x - n)
+        for _ in range(n):
+            self._step_once()
+
+    # ----- commands -----------------------------------------------------------------------------------------
+    def set_cmd_vel(self, linear, angular):
+        """Body forward speed (m/s) and yaw rate (rad/s); clipped to the limits; expires after cmd_timeout."""
+        if not (math.isfinite(linear) and math.isfinite(angular)):
+            raise ValueError(f"cmd_vel must be finite, got ({linear}, {angular})")
+        c = self.cfg
+        self._cmd = (float(np.clip(linear, -c.max_linear_speed, c.max_linear_speed)),
+                     float(np.clip(angular, -c.max_angular_speed, c.max_angular_speed)))
+        self._cmd_time = self.time
+
+    def set_arm_instructions(self, front=None, back=None):
+        """Arm instructions like the original's Float32 topics: +1 raise, -1 lower, 0 hold (x arm_speed)."""
+        for k, v in ((0, front), (1, back)):
+            if v is not None:
+                self._arm_rate[k] = float(np.clip(v, -1.0, 1.0)) * self.cfg.arm_speed
+
+    def set_drum_instructions(self, front=None, back=None):
+        """Drum instructions: +1 dig, -1 dump, 0 stop (x drum_speed rad/s)."""
+        for k, v in ((0, front), (1, back)):
+            if v is not None:
+                self._drum_rate[k] = float(np.clip(v, -1.0, 1.0)) * self.cfg.drum_speed
+
+    def set_arm_positions(self, front=None, back=None):
+        """Servo the arms to absolute angles (rad, 0 = level, + = raised), clipped to the joint limits."""
+        for k, v in ((0, front), (1, back)):
+            if v is not None:
+                self._arm_target[k] = float(np.clip(v, -0.6, 1.75))
+                self._arm_rate[k] = 0.0
+
+    # ----- pose ---------------------------------------------------------------------------------------------
+    def set_pose(self, x, y, yaw, z=None, roll=0.0, pitch=0.0):
+        """Teleport base_link. z=None: put the wheels on the terrain (roll/pitch fitted to it); stops motion
+        and restarts wheel odometry (its odom frame is the pose set here)."""
+        if z is None:
+            c, s = math.cos(yaw), math.sin(yaw)
+            lx = np.array([WHEEL_X, -WHEEL_X, WHEEL_X, -WHEEL_X])
+            ly = np.array([WHEEL_Y, WHEEL_Y, -WHEEL_Y, -WHEEL_Y])
+            h = self.spec.height_at(x + c * lx - s * ly, y + s * lx + c * ly)
+            pitch = -math.atan2(0.5 * (h[0] + h[2]) - 0.5 * (h[1] + h[3]), 2 * WHEEL_X)
+            roll = math.atan2(0.5 * (h[0] + h[1]) - 0.5 * (h[2] + h[3]), 2 * WHEEL_Y)
+            z = float(h.mean()) + self.cfg.wheel_radius / (math.cos(pitch) * math.cos(roll)) + 0.002
+        q = quat_from_rpy(roll, pitch, yaw)
+        arm = self.cfg.arm_start
+        self._arm_target = [arm, arm]
+        self._arm_rate = [0.0, 0.0]
+        self._drum_rate = [0.0, 0.0]
+        self._cmd = (0.0, 0.0)
+        self._cmd_time = -1e9
+        self._ramped = [0.0, 0.0]
+        self._wheel_angle = np.zeros(4)
+        self._wheel_rate = np.zeros(4)
+        self.backend.reset_rover((x, y, z), q, {ARMS[0]: arm, ARMS[1]: arm})
+        self.odom_origin = (float(x), float(y), float(yaw))
+        self.odometry.reset(0.0, 0.0, 0.0, self.time)
+        self.imu.reset()
+        self.slip.reset()
+
+    # ----- physics step -------------------------------------------------------------------------------------
+    def _step_once(self):
+        c, dt, be = self.cfg, self.dt, self.backend
+        fresh = (self.time - self._cmd_time) <= c.cmd_timeout
+        v_t, w_t = self._cmd if fresh else (0.0, 0.0)
+        v, w = self._ramped
+        v += float(np.clip(v_t - v, -c.max_linear_accel * dt, c.max_linear_accel * dt))
+        w += float(np.clip(w_t - w, -c.max_angular_accel * dt, c.max_angular_accel * dt))
+        self._ramped = [v, w]
+        wl = (v - w * c.track / 2.0) / c.wheel_radius
+        wr = (v + w * c.track / 2.0) / c.wheel_radius
+        enc_target = np.array([wl, wl, wr, wr])
+        s = self.slip.slip()
+        be.set_wheel_velocities(enc_target * (1.0 - s), c.max_wheel_torque)
+        for k in range(2):
+            if self._arm_rate[k] != 0.0:
+                self._arm_target[k] = float(np.clip(self._arm_target[k] + self._arm_rate[k] * dt, -0.6, 1.75))
+        be.set_joint_positions(ARMS, self._arm_target, max(c.arm_speed, 1e-3), c.arm_torque)
+        be.set_joint_velocities(DRUMS, self._drum_rate, c.drum_torque)
+        be.step()
+        self.steps += 1
+        _, vel, torque = be.joint_states(WHEELS)
+        self.slip.update(dt, torque, be.wheel_normal_forces(), c.wheel_radius, enc_target)
+        enc = vel / (1.0 - s)          # the encoder turns with the wheel; the ground moved (1 - s) of that
+        self._wheel_rate = enc
+        self._wheel_angle += enc * dt
+        self.odometry.update(dt, enc)
+
+    # ----- sensors ------------------------------------------------------------------------------------------
+    def ground_truth(self):
+        pos, q, v, w = self.backend.base_state()
+        return GroundTruth(self.time, pos, q, v, w)
+
+    def read_imu(self):
+        pos, q, v, w = self.backend.base_state()
+        return self.imu.sample(self.time, q, v, w)
+
+    def read_wheel_odometry(self):
+        """OdometryReading in the odom frame (identity at the last set_pose; see odom_origin)."""
+        return self.odometry.reading()
+
+    def odom_to_world(self, x, y, yaw):
+        """Map an odom-frame planar pose to the world frame (odom frame = spawn pose, flat)."""
+        ox, oy, oyaw = self.odom_origin
+        c, s = math.cos(oyaw), math.sin(oyaw)
+        return ox + c * x - s * y, oy + s * x + c * y, math.atan2(math.sin(oyaw + yaw), math.cos(oyaw + yaw))
+
+    def joint_states(self):
+        names = list(WHEELS + ARMS + DRUMS)
+        pos, vel, eff = self.backend.joint_states(names)
+        pos[:4] = self._wheel_angle
+        vel[:4] = self._wheel_rate
+        return JointStates(self.time, names, pos, vel, eff)
+
+    def wheel_slip(self):
+        """Current model slip ratio per wheel (WHEELS order)."""
+        return self.slip.slip()
+
+    def camera_pose(self):
+        gt = self.ground_truth()
+        return gt.T_world_base @ self.T_base_optical
+
+    def render_rgbd(self):
+        c = self.cfg
+        T = self.camera_pose()
+        rgb, zbuf = self.backend.render(c.camera_width, c.camera_height, sensors.view_matrix_gl(T), self._proj)
+        depth = sensors.depth_from_zbuffer(zbuf, c.camera_near, c.camera_far)
+        sky = np.isnan(depth)
+        if c.black_sky:
+            rgb = rgb.copy()
+            rgb[sky] = 0
+        if c.depth_noise_std > 0:
+            depth = sensors.add_depth_noise(depth, self.rng, c.depth_noise_std)
+        return RGBDFrame(rgb, depth, self.K.copy(), T, self.T_base_optical.copy(), self.time, self.renderer)
+
+    def ray_depth(self, T_world_optical=None, pixels=None, max_range=None):
+        """Ground-truth z-depth by ray casting for pixel (u, v) array (n, 2) (default: every pixel);
+        NaN where nothing is hit within max_range (default camera_far)."""
+        c = self.cfg
+        T = self.camera_pose() if T_world_optical is None else T_world_optical
+        far = c.camera_far if max_range is None else max_range
+        if pixels is None:
+            rays = sensors.pixel_rays(c.camera_width, c.camera_height, self.K).reshape(-1, 3)
+        else:
+            px = np.asarray(pixels, dtype=float).reshape(-1, 2)
+            rays = np.stack([(px[:, 0] - self.K[0, 2]) / self.K[0, 0], (px[:, 1] - self.K[1, 2]) / self.K[1, 1],
+                             np.ones(len(px))], axis=1)
+        d_world = rays @ T[:3, :3].T
+        origin = T[:3, 3]
+        ends = origin + d_world * far     # z-depth along the ray parameter: z = fraction * far
+        frac, _, hit = self.backend.ray_test(np.broadcast_to(origin, ends.shape), ends)
+        z = (frac * far).astype(np.float32)
+        z[hit < 0] = np.nan
+        return z if pixels is not None else z.reshape(c.camera_height, c.camera_width)
+
+    def body_contacts_with_obstacles(self):
+        return self.backend.obstacle_contacts()
+
+    def close(self):
+        self.backend.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

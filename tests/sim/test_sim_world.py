@@ -1,0 +1,113 @@
+"""Simulator Python API: worlds, rest state, IMU, depth against ray casts (no ROS)."""
+import math
+
+import numpy as np
+import pytest
+
+from ezrassor_sim_bullet.terrain_gen import make_world
+from ezrassor_sim_bullet.world import SimConfig, Simulation
+
+pytestmark = pytest.mark.sim
+
+
+@pytest.fixture(scope="module")
+def box_hole_sims():
+    spec = make_world("box_hole", seed=0)
+    sims = {r: Simulation(spec, SimConfig(renderer=r)) for r in ("egl", "tiny")}
+    for s in sims.values():
+        s.step(0.5)
+    yield spec, sims
+    for s in sims.values():
+        s.close()
+
+
+def test_named_worlds_ground_truth():
+    for name in ("flat", "box_hole", "slope", "course50", "moon"):
+        spec = make_world(name, seed=1, texture=False)
+        assert spec.heights.dtype == np.float32 and spec.heights.ndim == 2
+        assert np.all(np.isfinite(spec.heights))
+        x, y, _ = spec.start
+        xmin, xmax, ymin, ymax = spec.extent
+        assert xmin < x < xmax and ymin < y < ymax
+    course = make_world("course50", seed=0, texture=False)
+    assert math.dist(course.start[:2], course.goal) == pytest.approx(50.0, abs=1.0)
+    kinds = {o.kind for o in course.obstacles}
+    assert {"boulder", "crater"} <= kinds
+    # the big boulder and the big crater lie on the start-goal line, between them
+    on_line = [o for o in course.obstacles if abs(o.y) < 1.0 and course.start[0] < o.x < course.goal[0]]
+    assert {o.kind for o in on_line} == {"boulder", "crater"}
+    bh = make_world("box_hole", seed=0, texture=False)
+    box, hole = bh.obstacles_of("box")[0], bh.obstacles_of("hole")[0]
+    assert box.y > 0 > hole.y and 2.0 < box.x < 4.5 and 2.0 < hole.x < 4.5
+    # the hole is carved into the height grid with its depth
+    assert bh.height_at(hole.x, hole.y) == pytest.approx(-hole.depth, abs=1e-6)
+    assert bh.height_at(0.0, 0.0) == pytest.approx(0.0, abs=1e-6)
+    slope = make_world("slope", seed=0, slope_deg=15.0, texture=False)
+    assert slope.height_at(1.0, 0.0) - slope.height_at(0.0, 0.0) == pytest.approx(math.tan(math.radians(15)),
+                                                                                     rel=1e-4)
+
+
+def test_moon_deterministic_per_seed():
+    a = make_world("moon", seed=3, size_m=32.0, cell_m=0.25)
+    b = make_world("moon", seed=3, size_m=32.0, cell_m=0.25)
+    c = make_world("moon", seed=4, size_m=32.0, cell_m=0.25)
+    assert np.array_equal(a.heights, b.heights) and np.array_equal(a.texture, b.texture)
+    assert [(o.kind, o.x, o.y) for o in a.obstacles] == [(o.kind, o.x, o.y) for o in b.obstacles]
+    assert not np.array_equal(a.heights, c.heights)
+    craters = a.obstacles_of("crater")
+    assert len(craters) >= 3 and len(a.obstacles_of("boulder")) >= 3
+    # a crater's floor lies below its surroundings and its rim above
+    big = max(craters, key=lambda o: o.radius)
+    floor = a.height_at(big.x, big.y)
+    rim = a.height_at(big.x + big.radius, big.y)
+    assert floor < big.z - 0.5 * big.depth and rim > floor + 0.5 * big.depth
+
+
+def test_rest_pose_and_imu_on_flat():
+    with Simulation(make_world("flat", seed=0), SimConfig(renderer="tiny")) as sim:
+        sim.step(1.0)
+        gt = sim.ground_truth()
+        assert gt.position[2] == pytest.approx(0.18, abs=0.005)      # base_link on the axles
+        samples = []
+        for _ in range(50):
+            sim.step(0.02)
+            samples.append(sim.read_imu().linear_acceleration)
+        mean = np.mean(samples, axis=0)
+        assert mean[2] == pytest.approx(1.62, abs=0.03)
+        assert np.all(np.abs(mean[:2]) < 0.03)
+        assert np.std(np.array(samples)[:, 2]) == pytest.approx(0.05, abs=0.02)   # configured noise
+
+
+@pytest.mark.parametrize("renderer", ["egl", "tiny"])
+def test_box_hole_depth_matches_ray_cast(box_hole_sims, renderer):
+    spec, sims = box_hole_sims
+    sim = sims[renderer]
+    frame = sim.render_rgbd()
+    H, W = frame.depth.shape
+    assert frame.rgb.shape == (H, W, 3) and frame.rgb.dtype == np.uint8 and frame.depth.dtype == np.float32
+    assert np.isnan(frame.depth[0]).all()                      # sky: no return
+    # every 7th pixel: rendered depth vs an independent ray cast through the renderer's own K
+    vv, uu = np.mgrid[0:H:7, 0:W:7]
+    px = np.stack([uu.ravel(), vv.ravel()], axis=1)
+    ray = sim.ray_depth(pixels=px)
+    ren = frame.depth[px[:, 1], px[:, 0]]
+    both = np.isfinite(ray) & np.isfinite(ren)
+    err = np.abs(ren[both] - ray[both])
+    assert np.median(err) < 0.002 and np.percentile(err, 95) < 0.01
+    # the box's near face (x = box.x - sx/2): its pixels read the face distance within 2 cm
+    box = spec.obstacles_of("box")[0]
+    face_x = box.x - box.size[0] / 2
+    T = frame.T_world_optical
+    pts_opt = np.stack([(px[:, 0] - frame.K[0, 2]) / frame.K[0, 0], (px[:, 1] - frame.K[1, 2]) / frame.K[1, 1],
+                        np.ones(len(px))], axis=1) * ren[:, None]
+    pts_w = pts_opt @ T[:3, :3].T + T[:3, 3]
+    on_face = (np.abs(pts_w[:, 1] - box.y) < box.size[1] / 2 - 0.05) & (pts_w[:, 2] > 0.1) & \
+              (pts_w[:, 2] < box.size[2] - 0.05) & np.isfinite(ren) & (pts_w[:, 0] < face_x + 0.2)
+    assert on_face.sum() > 30
+    assert np.max(np.abs(pts_w[on_face, 0] - face_x)) < 0.02
+    # pixels looking into the hole see its far wall below ground level, and none sees ground inside it
+    hole = spec.obstacles_of("hole")[0]
+    dist = np.hypot(pts_w[:, 0] - hole.x, pts_w[:, 1] - hole.y)
+    fin = np.isfinite(ren)
+    assert (fin & (dist < hole.radius + 0.06) & (pts_w[:, 2] < -0.05)).sum() > 10
+    assert not np.any(fin & (dist < hole.radius - 0.1) & (pts_w[:, 2] > -0.02))
