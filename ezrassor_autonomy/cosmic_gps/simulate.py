@@ -83,10 +83,13 @@ def render_psf(shape, uv, flux, sigma_px, out=None):
 def render_sky(body, lat_deg, lon_deg, t, camera, rng=None, heading_deg=None, tilt_deg=0.0,
                tilt_azimuth_deg=None, psf_sigma_px=1.2, zero_point_e=5.0e5, mag_limit=8.0,
                background_e=50.0, read_noise_e=5.0, full_well_e=65535.0, hot_pixels=0,
-               false_stars=0, false_star_mag=(0.0, 5.0), ut1_utc=None, catalog=None, noise=True):
+               false_stars=0, false_star_mag=(0.0, 5.0), sky_jitter_arcsec=0.0, ut1_utc=None, catalog=None,
+               noise=True):
     """Render a zenith image.  Returns (uint16 image in electrons, SkyTruth).
 
     zero_point_e: total electrons of a V = 0 star; heading/tilt azimuth default to random when rng is given.
+    sky_jitter_arcsec: rms per-axis random offset of every star from its catalogue place (the real sky differs
+    from the BSC by proper motion and rounding, ~1-3 arcsec), so the solver does not see a perfect catalogue.
     """
     rng = np.random.default_rng() if rng is None else rng
     cat = load_bsc() if catalog is None else catalog
@@ -98,6 +101,9 @@ def render_sky(body, lat_deg, lon_deg, t, camera, rng=None, heading_deg=None, ti
     R, up = camera_attitude(frame, lat_deg, lon_deg, heading_deg, tilt_deg, tilt_azimuth_deg)
     n = cat.brighter_than(mag_limit)
     app = frame.aberrate(cat.xyz[:n])
+    if sky_jitter_arcsec:
+        app = app + rng.normal(0.0, math.radians(sky_jitter_arcsec / 3600.0), app.shape)
+        app /= np.linalg.norm(app, axis=1, keepdims=True)
     v_cam = app @ R                                    # R^T v for each row
     uv, front = camera.project(v_cam)
     margin = -4.0 * psf_sigma_px

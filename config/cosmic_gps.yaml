@@ -1,0 +1,40 @@
+# Cosmic GPS (issue 10): position from a zenith star image.  Private parameters of the cosmic_gps node;
+# the solver keys (the `solver` block) are the fields of ezrassor_autonomy.cosmic_gps.solver.SolverConfig.
+body: moon                    # "moon" (IAU WGCCRE 2009 selenographic lat/lon) or "earth" (astronomical lat/lon)
+image_topic: sky_camera/image_raw        # sensor_msgs/Image from the zenith sky camera
+camera_info_topic: sky_camera/camera_info # sensor_msgs/CameraInfo (K and D used); if absent, fov_deg is used
+fov_deg: 20.0                 # horizontal field of view used when no CameraInfo has arrived
+fov_blind: false              # true: ignore the focal length and search 10-45 deg (slower)
+imu_topic: imu/data           # sensor_msgs/Imu; its orientation (world z up) gives the local vertical
+use_imu: true                 # false: assume the camera looks exactly at the zenith
+imu_max_age_s: 1.0            # ignore IMU messages older than this relative to the image stamp
+camera_rpy_in_base_deg: [0.0, 0.0, 0.0]  # sky camera optical frame relative to base_link (0,0,0 = looking up)
+min_period_s: 1.0             # solve at most once per this many seconds (star fixes are slow-changing)
+fix_topic: cosmic_gps/fix             # ezrassor_autonomy/CosmicGpsFix output
+navsat_topic: cosmic_gps/navsat       # sensor_msgs/NavSatFix output (lat/lon, covariance in m^2)
+frame_id: base_link           # frame_id of the published fixes
+solver:
+  psf_sigma_px: 1.2           # expected star PSF Gaussian sigma (pixels); matched-filter width for detection
+  k_sigma: 5.0                # detection threshold in noise sigmas of the matched-filtered image
+  threshold_mode: local       # "local": median-filtered background map; "global": one median background
+  max_stars: 60               # keep at most this many detected stars (brightest)
+  hot_pixel_ratio: 0.55       # reject a component whose peak exceeds this fraction of its 3x3 sum
+  diffusion_iterations: 0     # Perona-Malik iterations before detection (0 = off; helps very noisy frames)
+  n_bright: 8                 # triangles are built from the n_bright brightest detected stars
+  tol_px: 2.0                 # angular matching tolerance for identification, in pixels
+  tol_floor_arcsec: 20.0      # ... but never tighter than this (catalogue/aberration/centroid errors)
+  stars_in_fov_target: 12.0   # reference-graph magnitude limit chosen so ~this many catalogue stars per field
+  mag_limit_min: 3.0          # bounds of that magnitude limit (BSC is complete to about V 6.5)
+  mag_limit_max: 6.5
+  verify_mag_offset: 1.0      # verification predicts catalogue stars down to the graph limit + this
+  refine_mag_limit: 8.0       # the final fit may use any catalogue star down to this V
+  refine_tol_px: 1.5          # association tolerance of the final fit (pixels)
+  false_alarm: 1.0e-6         # accept a match only if its chance-coincidence probability is below this
+  min_matches: 5              # fewer verified stars than this: no fix
+  outlier_sigma: 3.0          # residual cut (sigmas) in the robust attitude fit
+  centroid_floor_px: 0.02     # floor of the per-star centroid sigma used for fit weights
+  tilt_sigma_deg: 0.015       # 1-sigma error of the tilt sensor's vertical, added to the reported covariance
+  fov_blind_min_deg: 10.0     # FOV-blind search range (horizontal FOV, degrees)
+  fov_blind_max_deg: 45.0
+  fov_blind_step: 0.03        # relative focal tolerance per FOV hypothesis (hypotheses spaced 2x this)
+  catalog_path: /usr/share/xplanet/stars/BSC  # Yale BSC from Debian's xplanet package
