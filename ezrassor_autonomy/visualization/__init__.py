@@ -1,0 +1,1 @@
+"""Helpers that turn the stack's state into things rviz can draw."""

@@ -1,0 +1,69 @@
+"""rviz_helpers node: trajectories as nav_msgs/Path and the planner's chosen heading as a PoseStamped arrow.
+
+Subscribes  ground_truth/odom, odometry/filtered (nav_msgs/Odometry), navigation/status (NavigationStatus)
+Publishes   ground_truth/path, odometry/path (nav_msgs/Path), navigation/heading (geometry_msgs/PoseStamped)
+"""
+import math
+
+import rospy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+
+from ezrassor_autonomy.geometry import quat_from_rpy, quat_multiply
+
+
+class PathRecorder:
+    """Odometry -> decimated Path (by distance), bounded length."""
+
+    def __init__(self, in_topic, out_topic, min_step_m, max_poses):
+        self.min_step = min_step_m
+        self.max_poses = max_poses
+        self.path = Path()
+        self.pub = rospy.Publisher(out_topic, Path, queue_size=1, latch=True)
+        self.last_odom = None
+        rospy.Subscriber(in_topic, Odometry, self.on_odom, queue_size=10)
+
+    def on_odom(self, msg):
+        self.last_odom = msg
+        p = msg.pose.pose.position
+        if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
+            return
+        if self.path.poses:
+            q = self.path.poses[-1].pose.position
+            if msg.header.stamp < self.path.poses[-1].header.stamp:      # time jumped back: new run
+                self.path.poses = []
+            elif math.hypot(p.x - q.x, p.y - q.y) < self.min_step:
+                return
+        ps = PoseStamped(header=msg.header, pose=msg.pose.pose)
+        self.path.poses.append(ps)
+        del self.path.poses[:-self.max_poses]
+        self.path.header = msg.header
+        self.pub.publish(self.path)
+
+
+class HeadingArrow:
+    def __init__(self, pose_source):
+        self.pose_source = pose_source
+        self.pub = rospy.Publisher("navigation/heading", PoseStamped, queue_size=1)
+        from ezrassor_autonomy.msg import NavigationStatus
+        rospy.Subscriber("navigation/status", NavigationStatus, self.on_status, queue_size=1)
+
+    def on_status(self, status):
+        odom = self.pose_source.last_odom
+        if odom is None or not math.isfinite(status.chosen_heading):
+            return
+        ps = PoseStamped(header=odom.header, pose=odom.pose.pose)
+        o = odom.pose.pose.orientation
+        q = quat_multiply([o.x, o.y, o.z, o.w], quat_from_rpy(0, 0, status.chosen_heading))
+        ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z, ps.pose.orientation.w = q
+        self.pub.publish(ps)
+
+
+def main():
+    rospy.init_node("rviz_helpers")
+    step = float(rospy.get_param("~min_step_m", 0.1))
+    n = int(rospy.get_param("~max_poses", 20000))
+    PathRecorder("ground_truth/odom", "ground_truth/path", step, n)
+    est = PathRecorder("odometry/filtered", "odometry/path", step, n)
+    HeadingArrow(est)
+    rospy.spin()
