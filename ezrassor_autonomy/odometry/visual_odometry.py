@@ -54,6 +54,9 @@ class VoParams:
     min_rotation_sigma: float = 0.002      # rad
     max_translation_per_frame: float = 0.5   # m; larger jumps are refused
     max_rotation_per_frame_deg: float = 30.0
+    # cv2.Odometry backends only: median filter (3 or 5 px, 0 = off) on depth before odometry. Without it
+    # cv2.Odometry returns success with an identity motion on depth with z^2 noise (seen on simulator frames).
+    cv_depth_median: int = 5
 
     @classmethod
     def from_dict(cls, p):
@@ -66,6 +69,8 @@ class VoParams:
             raise ValueError(f"backend must be one of {sorted(BACKENDS)}, got {out.backend!r}")
         if out.downscale < 1:
             raise ValueError("downscale must be >= 1")
+        if out.cv_depth_median not in (0, 3, 5):
+            raise ValueError("cv_depth_median must be 0, 3 or 5")
         return out
 
 
@@ -283,6 +288,8 @@ class CvOdometryBackend:
 
     def _frame(self, gray, depth):
         d = np.where(np.isfinite(depth), depth, 0.0).astype(np.float32)
+        if self.p.cv_depth_median in (3, 5):
+            d = cv2.medianBlur(d, self.p.cv_depth_median)
         fr = cv2.OdometryFrame(image=gray, depth=d)
         self.odo.prepareFrame(fr)
         return fr
