@@ -165,12 +165,31 @@ class DemMatcher:
     def _corr(self, img, kernel):
         return cv2.filter2D(img, cv2.CV_64F, kernel, anchor=(self.grid.c0, 0), borderType=cv2.BORDER_CONSTANT)
 
-    def moment_maps(self, rd, local, mask):
+    def crop_for(self, rd, a, b):
+        """Canvas window (a0, a1, b0, b1) holding every particle's full patch (so maps need not cover the
+        whole canvas once the particles have gathered)."""
+        H, W = rd.image.shape
+        g = self.grid
+        fin = np.isfinite(a) & np.isfinite(b)
+        if not fin.any():
+            return 0, H, 0, W
+        a0 = max(int(np.floor(a[fin].min())) - 2, 0)
+        a1 = min(int(np.ceil(a[fin].max())) + 3 + g.n_forward, H)
+        b0 = max(int(np.floor(b[fin].min())) - 2 - g.c0, 0)
+        b1 = min(int(np.ceil(b[fin].max())) + 3 + g.n_lateral - g.c0, W)
+        if a1 - a0 < 2 or b1 - b0 < 2:
+            return 0, H, 0, W
+        return a0, a1, b0, b1
+
+    def moment_maps(self, rd, local, mask, crop=None):
         """Per canvas cell: overlap n, centred covariance, variance of the DEM window and of the local DEM."""
         m = mask.astype(np.float64)
         t = np.where(mask, local, 0.0)
         t = np.where(mask, t - t[mask].mean(), 0.0)
         V, I = rd.valid, rd.image
+        if crop is not None:
+            a0, a1, b0, b1 = crop
+            V, I = V[a0:a1, b0:b1], I[a0:a1, b0:b1]
         VI = V * I
         n = np.maximum(self._corr(V, m), 0.0)
         s_i = self._corr(VI, m)
@@ -186,9 +205,9 @@ class DemMatcher:
         return n, cov, var_i, var_t
 
     def loglik_map(self, rd, local, mask, kind, noise_m, zncc_temperature, residual_sigma_m,
-                   residual_effective_cells, min_overlap):
+                   residual_effective_cells, min_overlap, crop=None):
         n_tpl = float(mask.sum())
-        n, cov, var_i, var_t = self.moment_maps(rd, local, mask)
+        n, cov, var_i, var_t = self.moment_maps(rd, local, mask, crop)
         if kind == "zncc":
             # regularised ZNCC: the height-noise variance in both denominators pulls flat windows to 0
             reg = n * noise_m ** 2
@@ -258,8 +277,9 @@ class DemMatcher:
             if kind == "hist":
                 ll = self.hist_loglik(rd, a, b, local, mask, hist_method, hist_bins, hist_power)
             else:
+                crop = self.crop_for(rd, np.where(inside, a, np.nan), np.where(inside, b, np.nan))
                 lmap = self.loglik_map(rd, local, mask, kind, noise_m, zncc_temperature, residual_sigma_m,
-                                       residual_effective_cells, min_overlap)
-                ll = _bilinear(lmap, a, b, float(lmap.min()))
+                                       residual_effective_cells, min_overlap, crop)
+                ll = _bilinear(lmap, a - crop[0], b - crop[2], float(lmap.min()))
             best = np.maximum(best, ll)
         return np.where(inside, best, -np.inf)

@@ -74,6 +74,23 @@ def level_from_world(T_world_x, base_xyz, yaw):
     return t @ np.asarray(T_world_x, dtype=float)
 
 
+_RAY_CACHE = {}
+
+
+def _pixel_rays(shape, K, stride):
+    """Unit-z optical rays ((u - cx) / fx, (v - cy) / fy, 1) of every (strided) pixel, cached per camera."""
+    key = (shape, stride, tuple(np.round(K.ravel(), 9)))
+    rays = _RAY_CACHE.get(key)
+    if rays is None:
+        v, u = np.mgrid[0:shape[0]:stride, 0:shape[1]:stride]
+        rays = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones(u.shape)], axis=-1)
+        rays = np.ascontiguousarray(rays.reshape(-1, 3).T, dtype=np.float32)   # (3, N): fast 3x3 @ 3xN
+        if len(_RAY_CACHE) > 8:
+            _RAY_CACHE.clear()
+        _RAY_CACHE[key] = rays
+    return rays
+
+
 def depth_to_points(depth, K, T_level_camera, min_depth_m=0.105, max_depth_m=10.0, stride=1):
     """Back-project a z-depth image (metres, NaN/inf/<=0 = no return) into level-frame points (M, 3)."""
     depth = np.asarray(depth, dtype=np.float32)
@@ -84,15 +101,16 @@ def depth_to_points(depth, K, T_level_camera, min_depth_m=0.105, max_depth_m=10.
     if K[0, 0] <= 0 or K[1, 1] <= 0:
         raise ValueError(f"camera intrinsics have non-positive focal length: {K[0, 0]}, {K[1, 1]}")
     stride = max(1, int(stride))
-    d = depth[::stride, ::stride]
-    v, u = np.mgrid[0:depth.shape[0]:stride, 0:depth.shape[1]:stride]
+    d = depth[::stride, ::stride].ravel()
     with np.errstate(invalid="ignore"):
-        ok = np.isfinite(d) & (d >= min_depth_m) & (d < max_depth_m)
-    z = d[ok].astype(float)
-    x = (u[ok] - K[0, 2]) / K[0, 0] * z
-    y = (v[ok] - K[1, 2]) / K[1, 1] * z
-    pts = np.stack([x, y, z], axis=1)
-    return pts @ T[:3, :3].T + T[:3, 3]
+        ok = (d >= min_depth_m) & (d < max_depth_m)          # NaN compares False
+    rays = _pixel_rays(depth.shape, K, stride)
+    rx, ry, z = rays[0, ok], rays[1, ok], d[ok]
+    R = T[:3, :3].astype(np.float32)
+    out = np.empty((z.size, 3))
+    for k in range(3):        # level_k = z * (R_k0 rx + R_k1 ry + R_k2) + t_k  (3 rows, no per-point loop)
+        out[:, k] = z * (R[k, 0] * rx + R[k, 1] * ry + R[k, 2]) + T[k, 3]
+    return out
 
 
 def points_to_local_dem(points, grid, reduce="mean", min_points=1, restrict_to_wedge=True):
@@ -105,7 +123,8 @@ def points_to_local_dem(points, grid, reduce="mean", min_points=1, restrict_to_w
     if reduce not in REDUCERS:
         raise ValueError(f"reduce must be one of {REDUCERS}, got {reduce!r}")
     pts = np.asarray(points, dtype=float).reshape(-1, 3) if np.size(points) else np.zeros((0, 3))
-    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if not np.isfinite(pts).all():
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
     r = np.floor(pts[:, 0] / grid.cell_m + 0.5).astype(np.int64)
     c = np.floor(pts[:, 1] / grid.cell_m + 0.5).astype(np.int64) + grid.c0
     ok = (r >= 0) & (r < grid.n_forward) & (c >= 0) & (c < grid.n_lateral)

@@ -1,0 +1,146 @@
+"""Benchmark park_ranger: localisation success on procedural lunar DEMs and the speed of one likelihood pass.
+
+Trials: a random start anywhere on the DEM (uniform prior over all cells), 10 updates ~2 m apart with 5 %
+odometry noise and a 2 deg heading error, synthetic local DEMs from the true pose (DEM heights + 3 cm noise,
+random points in the camera wedge 0.5-10 m ahead, 74 deg HFOV). Success = estimate within 2 m of the truth
+after the 10th update. Baseline: a per-particle Python loop like the original (gather each particle's patch,
+two np.histogram calls, cv2.compareHist), timed on a subset of particles and scaled to the full DEM.
+"""
+import math
+import os
+import sys
+import time
+
+import cv2
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "tests", "park_ranger"))
+
+from _common import median_ms, write_result  # noqa: E402
+from ezrassor_autonomy.park_ranger.filter import ParkRanger, ParkRangerConfig  # noqa: E402
+from ezrassor_autonomy.park_ranger import local_dem as ld  # noqa: E402
+from prhelpers import lunar_dem, run_trial, synthetic_view  # noqa: E402
+
+QUICK = os.environ.get("BENCH_QUICK") == "1"
+LIKELIHOODS = ("zncc", "residual", "hist")
+
+
+def trials(n_cells, cell_m, kind, n_trials):
+    hits, amb_wrong, confident_wrong, t_upd = 0, 0, 0, []
+    for t in range(n_trials):
+        h, c, o = lunar_dem(1000 + t, n_cells, cell_m)
+        pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind, seed=t))
+        rng = np.random.default_rng(t)
+        t0 = time.perf_counter()
+        ests, truth = run_trial(pr, h, c, o, rng, steps=10, odom_noise_frac=0.05, heading_err_deg=2.0)
+        t_upd.append((time.perf_counter() - t0) / 10.0)
+        e = ests[-1]
+        err = math.hypot(e.x - truth[-1, 0], e.y - truth[-1, 1])
+        if err <= 2.0:
+            hits += 1
+        elif e.ambiguous:
+            amb_wrong += 1
+        else:
+            confident_wrong += 1
+    return hits / n_trials, confident_wrong / n_trials, 1000.0 * float(np.median(t_upd))
+
+
+def baseline_pass_ms(h, c, o, grid, local, mask, heading, n_sample=400):
+    """Original-style likelihood: one Python iteration per particle (patch gather + 2 histograms + compareHist)."""
+    ny, nx = h.shape
+    rr, cc = np.nonzero(mask)
+    f = rr * c
+    l = (cc - grid.c0) * c
+    loc = local[mask]
+    h1 = np.histogram(loc, bins=10)[0].astype(np.float32)
+    ch, sh = math.cos(heading), math.sin(heading)
+    rng = np.random.default_rng(0)
+    cells = rng.integers(0, nx * ny, n_sample)
+    t0 = time.perf_counter()
+    for k in cells:
+        j, i = divmod(int(k), nx)
+        px = i + (f * ch - l * sh) / c
+        py = j + (f * sh + l * ch) / c
+        ii = np.round(px).astype(int)
+        jj = np.round(py).astype(int)
+        if ii.min() < 0 or jj.min() < 0 or ii.max() >= nx or jj.max() >= ny:
+            continue
+        h2 = np.histogram(h[jj, ii], bins=10)[0].astype(np.float32)
+        _ = 1.0 + cv2.compareHist(h1, h2, cv2.HISTCMP_CORREL)
+    per = (time.perf_counter() - t0) / n_sample
+    return per * nx * ny * 1000.0
+
+
+def pass_ms(n_cells, cell_m, kind):
+    h, c, o = lunar_dem(7, n_cells, cell_m)
+    pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind))
+    rng = np.random.default_rng(0)
+    heading = math.radians(37.0)
+    local, mask = synthetic_view(h, c, o, pr.grid, 0.0, 0.0, heading, rng)
+    m = pr.matcher
+
+    def one():
+        m._cache.clear()                  # include the DEM rotation in every pass
+        m.particle_loglik(pr.xy, heading, local, mask, kind=kind)
+    ms = median_ms(one, repeats=3 if n_cells > 300 else 10, warmup=1)
+    return ms, (h, c, o, pr.grid, local, mask, heading)
+
+
+def local_dem_ms():
+    w, hh = 640, 480
+    fpx = (w / 2) / math.tan(math.radians(37.0))
+    K = np.array([[fpx, 0, (w - 1) / 2], [0, fpx, (hh - 1) / 2], [0, 0, 1.0]])
+    p = math.radians(15.5)
+    T = np.eye(4)
+    T[:3, :3] = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]]) @ \
+        np.array([[0, 0, 1], [-1, 0, 0], [0, -1, 0]])
+    T[:3, 3] = [0, 0, 0.53]
+    v, u = np.mgrid[0:hh, 0:w]
+    dirs = np.stack([(u - K[0, 2]) / fpx, (v - K[1, 2]) / fpx, np.ones((hh, w))], -1) @ T[:3, :3].T
+    with np.errstate(divide="ignore", invalid="ignore"):
+        depth = np.where(dirs[..., 2] < 0, -0.53 / dirs[..., 2], np.nan)
+    depth = np.where(depth < 10, depth, np.nan).astype(np.float32)
+    grid = ld.make_local_grid(0.5)
+    n_valid = int(np.isfinite(depth).sum())
+    return median_ms(lambda: ld.depth_to_local_dem(depth, K, T, grid), repeats=10), n_valid
+
+
+def main():
+    fig = {}
+    n_small = 6 if QUICK else 20
+    n_big = 3 if QUICK else 10
+    for kind in LIKELIHOODS:
+        for (n, c, nt) in ((129, 1.0, n_small), (129, 0.5, n_small), (257, 0.5, n_big), (257, 1.0, n_big)):
+            if kind == "hist" and n == 257:
+                nt = max(3, nt // 2)
+            share, wrong, ms = trials(n, c, kind, nt)
+            tag = f"{kind}_{n}_{str(c).replace('.', 'p')}m"
+            fig[f"{tag}_share_within_2m"] = round(share, 3)
+            fig[f"{tag}_confident_wrong_share"] = round(wrong, 3)
+            fig[f"{tag}_ms_per_update"] = round(ms, 1)
+            fig[f"{tag}_trials"] = nt
+            print(f"{tag}: {share:.0%} within 2 m, {wrong:.0%} confidently wrong, {ms:.1f} ms/update ({nt} trials)")
+            sys.stdout.flush()
+    for kind in LIKELIHOODS:
+        for n in (129, 513):
+            ms, ctx = pass_ms(n, 1.0, kind)
+            fig[f"pass_{kind}_{n}_ms"] = round(ms, 1)
+            print(f"one {kind} likelihood pass on {n}x{n}: {ms:.1f} ms")
+            if kind == "hist":
+                base = baseline_pass_ms(*ctx)
+                fig[f"pass_baseline_loop_{n}_ms"] = round(base, 1)
+                fig[f"pass_speedup_hist_vs_loop_{n}"] = round(base / ms, 1)
+                print(f"  per-particle loop baseline (extrapolated): {base:.0f} ms -> {base / ms:.0f}x")
+    for n in (129, 513):
+        fig[f"pass_goal_{n}_ms"] = 50.0 if n == 129 else 1000.0
+    ms, nv = local_dem_ms()
+    fig["local_dem_640x480_ms"] = round(ms, 1)
+    fig["local_dem_640x480_points"] = nv
+    print(f"local DEM from a 640x480 depth frame ({nv} points): {ms:.1f} ms")
+    write_result("park_ranger", fig)
+
+
+if __name__ == "__main__":
+    main()
