@@ -1,11 +1,13 @@
 <launch>
   <!-- Manual control: joystick (Linux js device) -> joy_translator (original mapping) -> manual/* topics, and the
        command switch that merges manual/* and auto/* into cmd_vel and the arm/drum instruction topics with a
-       deadman. Include inside <group ns="ezrassorN"> for several rovers. The keyboard needs a terminal:
+       deadman; the legacy routines (autonomous_toggles -> auto/* and the navigate_to_goal action).
+       Include inside <group ns="ezrassorN"> for several rovers. The keyboard needs a terminal:
        `rosrun ezrassor_autonomy keyboard_teleop` (it publishes the same manual/* topics). -->
   <arg name="dev" default="/dev/input/js0" doc="joystick device"/>
   <arg name="joystick" default="true" doc="start the joystick reader and translator"/>
   <arg name="switch" default="true" doc="start the manual/autonomous command switch"/>
+  <arg name="routines" default="true" doc="start the legacy routines on autonomous_toggles (drive, dig, dump, dock)"/>
   <arg name="max_linear" default="0.5" doc="m/s at full stick"/>
   <arg name="max_angular" default="0.5" doc="rad/s at full differential stick"/>
   <rosparam command="load" file="$(find ezrassor_autonomy)/config/teleop.yaml"/>
@@ -19,4 +21,7 @@
     </node>
   </group>
   <node if="$(arg switch)" pkg="ezrassor_autonomy" type="cmd_switch" name="cmd_switch" output="screen"/>
+  <node if="$(arg routines)" pkg="ezrassor_autonomy" type="routines" name="routines" output="screen">
+    <rosparam command="load" file="$(find ezrassor_autonomy)/config/routines.yaml"/>
+  </node>
 </launch>

@@ -309,8 +309,7 @@ class RoutineMachine:
                 q, self.queued = self.queued, None
                 self._start(q, now)
                 return self._merge(out, self.update(now, arms, yaw))
-            out.status = "idle" if self.last_result is None else \
-                f"idle (last: {self.last_result[0]} {'succeeded' if self.last_result[1] else 'failed'})"
+            out.status = "idle" if self.last_result is None else f"idle (last: {self.last_result[2]})"
         return out
 
     def _advance(self, now, out):

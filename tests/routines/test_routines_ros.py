@@ -1,0 +1,9 @@
+"""The routines node under ROS (tests/ros/teleop_routines.test): toggles, fake arms, fake navigation server."""
+import pytest
+
+from rosutil import run_rostest
+
+
+@pytest.mark.ros
+def test_routines_node_toggles_navigation_and_stop():
+    run_rostest("teleop_routines.test", timeout=120)
