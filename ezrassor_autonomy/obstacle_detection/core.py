@@ -1,0 +1,393 @@
+"""Obstacle detection core: depth image -> per-angle nearest obstacle ranges (no rospy).
+
+Pipeline (all numpy, vectorised over the whole image):
+
+1. Back-project every pixel with the pinhole model (z-depth times the ray (u-cx)/fx, (v-cy)/fy, 1) and rotate
+   the points into a gravity-levelled frame L at the camera: x forward (horizontal), y left, z up (REP-103).
+   Slopes and heights are therefore measured against gravity, not against the camera axis (the original's fault:
+   a pitched camera saw flat ground as a slope of tan(pitch)).
+2. Per pixel: beam = the LaserScan bin of its azimuth atan2(y, x) (positive to the left), ground distance
+   d = hypot(x, y), height z. Pixels outside the scan's angular span, beyond range_max, closer than range_min,
+   or with NaN / inf / zero / negative depth are dropped (bounds-checked, unlike the original's step index).
+3. "Group by step, sort by distance" is done as a counting sort on a polar grid: beam x distance cell of
+   `distance_resolution`. Per cell bincount gives the point count and the centroid (mean d, mean z). Within a
+   beam, the non-empty cells in distance order are the consecutive points of the seed's equations:
+   drop = z[i+1] - z[i], hike = d[i+1] - d[i], slope = drop / hike.
+4. Positive obstacles ("slope" scan): a cell is an obstacle if, against one of its `neighbour_cells` preceding
+   non-empty cells or against the last return at least min_obstacle_height / tan(max_angle) before it (so that
+   an extended steep slope counts too), the rise is at least `min_obstacle_height` AND steeper than
+   tan(max_angle). The range is the near edge of the first cell of the rise. The height floor ignores regolith
+   bumps that are steep but small.
+5. Negative obstacles ("hike" scan), only where the near point is within max_obstacle_dist:
+   a) the original hike test: gap to the next return larger than min_hole_diameter;
+   b) the depression test: a gap of at least min_hole_gap after which the next return lies more than
+      min_hole_depth below the ground level (the lowest centroid within hole_reference_window before the gap).
+      A hole's near rim is where the ground vanishes and the next return is on its far wall, below ground level;
+      a rock's shadow also makes a gap, but the ground behind it is not below the ground in front of it;
+   c) the vanish test: pixels with no return whose ray, continued to the rover's ground plane, would have hit
+      the ground within max_obstacle_dist ("shadow" of missing returns, e.g. a drop-off or a pit too deep to
+      return); at least vanish_min_pixels of them per beam.
+   The range is the ground distance of the last return before the gap (the near rim).
+6. combined = element-wise minimum. +inf means no obstacle within range (REP 117), also for beams with no data.
+"""
+import math
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+
+@dataclass
+class ObstacleConfig:
+    """Detection parameters; names of the original kept (max_angle, max_obstacle_dist, min_hole_diameter)."""
+    max_angle: float = 45.0              # deg, steepest climbable incline; steeper rises are obstacles
+    max_obstacle_dist: float = 4.0       # m, hole (hike) detection only up to this near-rim distance
+    min_hole_diameter: float = 3.0       # m, original hike test: a gap longer than this is a hole
+    min_obstacle_height: float = 0.10    # m, a steep rise lower than this is a regolith bump, not an obstacle
+    min_hole_depth: float = 0.10         # m, depression test: next return this far below ground level
+    min_hole_gap: float = 0.25           # m, depression test: smallest gap between returns (hole length seen)
+    hole_reference_window: float = 1.0   # m, ground level = lowest cell centroid this far before the gap
+    enable_depression_test: bool = True  # b) above
+    enable_vanish_test: bool = True      # c) above
+    vanish_min_pixels: int = 3           # vanish test: no-return pixels per beam needed (ignores dropouts)
+    camera_height: float = 0.53          # m, camera above the rover's ground plane (vanish test), overridable
+    distance_resolution: float = 0.025   # m, polar grid cell along each beam
+    neighbour_cells: int = 3             # preceding non-empty cells each cell is compared with
+    range_min: float = 0.105             # m, LaserScan range_min; closer points are ignored
+    range_max: float = 10.0              # m, LaserScan range_max; farther points are ignored
+    beam_count: int = 0                  # beams over the HFOV; 0 = image width (like the original)
+    pixel_stride: int = 1                # use every n-th row and column (1 = full image)
+    scan_time: float = 1.0 / 30.0        # s, LaserScan scan_time
+
+    @classmethod
+    def from_dict(cls, params):
+        """Build from a dict (e.g. the private ROS params); unknown keys raise ValueError."""
+        names = {f.name for f in fields(cls)}
+        unknown = sorted(set(params) - names)
+        if unknown:
+            raise ValueError(f"unknown obstacle_detection parameter(s): {unknown}")
+        cfg = cls(**{k: params[k] for k in params})
+        cfg.validate()
+        return cfg
+
+    def validate(self):
+        if not 0.0 < self.max_angle < 90.0:
+            raise ValueError(f"max_angle must be in (0, 90) deg, got {self.max_angle}")
+        for name in ("max_obstacle_dist", "min_hole_diameter", "min_hole_gap", "distance_resolution",
+                     "range_max", "hole_reference_window"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
+        for name in ("min_obstacle_height", "min_hole_depth", "range_min", "camera_height"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        if self.range_min >= self.range_max:
+            raise ValueError("range_min must be below range_max")
+        if int(self.neighbour_cells) < 1 or int(self.pixel_stride) < 1 or int(self.beam_count) < 0:
+            raise ValueError("neighbour_cells and pixel_stride must be >= 1, beam_count >= 0")
+        if self.range_max / self.distance_resolution > 5000:
+            raise ValueError("range_max / distance_resolution too large (> 5000 cells per beam)")
+
+
+@dataclass
+class ScanLayout:
+    """LaserScan angles (rad, positive left, REP-103): beam i points at angle_min + i * angle_increment."""
+    angle_min: float
+    angle_max: float
+    angle_increment: float
+    count: int
+
+    def angles(self):
+        return self.angle_min + self.angle_increment * np.arange(self.count)
+
+
+def scan_layout_from_intrinsics(K, width, beam_count=0):
+    """Scan spanning the camera's horizontal FOV, like depthimage_to_laserscan: the rays of the leftmost and
+    rightmost pixels of the principal row; beam_count 0 = one beam per image column."""
+    K = np.asarray(K, dtype=float)
+    fx, cx = K[0, 0], K[0, 2]
+    if not fx > 0 or width < 2:
+        raise ValueError(f"bad intrinsics: fx={fx}, width={width}")
+    angle_max = math.atan2(cx - 0.0, fx)              # left edge (u = 0) is positive
+    angle_min = -math.atan2((width - 1) - cx, fx)     # right edge
+    count = int(beam_count) if beam_count else int(width)
+    if count < 2:
+        raise ValueError("beam_count must be >= 2")
+    return ScanLayout(angle_min, angle_max, (angle_max - angle_min) / (count - 1), count)
+
+
+@dataclass
+class ObstacleScan:
+    """Result of one frame: three range arrays (float32, +inf = nothing within range) plus diagnostics."""
+    hike: np.ndarray          # negative obstacles (holes, drop-offs)
+    slope: np.ndarray         # positive obstacles (steep rises)
+    combined: np.ndarray
+    layout: ScanLayout
+    range_min: float
+    range_max: float
+    n_valid: int              # pixels with a usable return
+    n_used: int               # of those, inside the scan span and range limits
+    warnings: list = field(default_factory=list)
+
+    @property
+    def empty(self):
+        return self.n_used == 0
+
+
+def level_rotation(roll, pitch):
+    """Rotation taking vectors of a body with this roll/pitch (about its own x, then y; yaw irrelevant)
+    into the gravity-levelled frame with the same heading: R = Ry(pitch) Rx(roll)."""
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    return ry @ rx
+
+
+def remove_yaw(R):
+    """Rotate R about world z so that the body x axis projects onto +x of the levelled frame."""
+    R = np.asarray(R, dtype=float)
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    c, s = math.cos(-yaw), math.sin(-yaw)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ R
+
+
+class ObstacleDetector:
+    """Configured once from intrinsics + image size + scan layout; then process(depth, T_level_camera)."""
+
+    def __init__(self, K, width, height, config=None, layout=None):
+        self.config = config if config is not None else ObstacleConfig()
+        self.config.validate()
+        K = np.asarray(K, dtype=float)
+        if K.shape != (3, 3) or not (K[0, 0] > 0 and K[1, 1] > 0):
+            raise ValueError(f"K must be a 3x3 intrinsic matrix with positive focal lengths, got {K!r}")
+        self.K = K
+        self.width, self.height = int(width), int(height)
+        self.layout = layout if layout is not None else scan_layout_from_intrinsics(
+            K, self.width, self.config.beam_count)
+        s = int(self.config.pixel_stride)
+        u = np.arange(0, self.width, s, dtype=np.float64)
+        v = np.arange(0, self.height, s, dtype=np.float64)
+        uu, vv = np.meshgrid(u, v)
+        # Optical rays with unit z (so point = z-depth * ray), shape (3, N).
+        self._rays = np.stack([(uu - K[0, 2]) / K[0, 0], (vv - K[1, 2]) / K[1, 1],
+                               np.ones_like(uu)]).reshape(3, -1).astype(np.float32)
+        self._stride = s
+        self.n_cells = int(math.ceil(self.config.range_max / self.config.distance_resolution))
+        nb, nd = self.layout.count, self.n_cells
+        self._dump = nb * nd
+        self._cell_index = np.arange(nd)
+        self._tan = math.tan(math.radians(self.config.max_angle))
+        self._slope_window_cells = int(math.ceil(self.config.min_obstacle_height / self._tan
+                                                 / self.config.distance_resolution)) + 1
+
+    # ---------------------------------------------------------------- inputs
+    def _rotation(self, T_level_camera):
+        T = np.asarray(T_level_camera, dtype=float)
+        if T.shape == (4, 4):
+            R, t = T[:3, :3], T[:3, 3]
+        elif T.shape == (3, 3):
+            R, t = T, np.zeros(3)
+        else:
+            raise ValueError(f"T_level_camera must be 4x4 or 3x3, got shape {T.shape}")
+        if not (np.all(np.isfinite(T)) and abs(np.linalg.det(R) - 1.0) < 1e-3):
+            raise ValueError("T_level_camera rotation is not a finite proper rotation")
+        return R.astype(np.float32), t.astype(np.float32)
+
+    def _directions(self, R):
+        """R @ rays written out (rays have z = 1): BLAS matmul on (3, N) float32 was 100x slower here."""
+        rx, ry = self._rays[0], self._rays[1]
+        return np.stack([R[i, 0] * rx + R[i, 1] * ry + R[i, 2] for i in range(3)])
+
+    def process(self, depth, T_level_camera, camera_height=None, ground_normal=None):
+        """depth: (height, width) z-depth in metres (NaN/inf/<=0 = no return; uint16 = millimetres as in
+        REP 118). T_level_camera: 4x4 (or 3x3) transform from the optical frame into the levelled frame L.
+        camera_height / ground_normal: the rover's ground plane in L (height of the camera above it, its unit
+        normal, default config.camera_height and +z), used by the vanish test.
+        Returns an ObstacleScan in L (ranges from L's vertical axis)."""
+        depth = np.asarray(depth)
+        if depth.ndim != 2 or depth.shape != (self.height, self.width):
+            raise ValueError(f"depth image is {depth.shape}, detector was configured for "
+                             f"{(self.height, self.width)}")
+        if depth.dtype == np.uint16:
+            z = depth.astype(np.float32) * np.float32(0.001)
+            z[depth == 0] = np.nan
+        elif depth.dtype.kind == "f":
+            z = depth.astype(np.float32, copy=False)
+        else:
+            raise ValueError(f"depth image dtype {depth.dtype} not supported (float32 metres or uint16 mm)")
+        if self._stride > 1:
+            z = z[::self._stride, ::self._stride]
+        z = z.reshape(-1)
+        R, t = self._rotation(T_level_camera)
+        dirs = self._directions(R)                # level-frame direction per unit z-depth, (3, N)
+        with np.errstate(invalid="ignore"):
+            valid = (z > 0) & (z < np.inf)
+            no_return = ~valid & ~(z < 0)         # NaN, +inf and 0 mean "no return"; negative is garbage
+        zz = np.where(valid, z, np.float32(0.0))
+        h = zz * dirs[2] + t[2]
+        if t[0] == 0 and t[1] == 0:               # azimuth and ground distance per ray, no per-point hypot
+            az = np.arctan2(dirs[1], dirs[0])
+            d = zz * np.sqrt(dirs[0] * dirs[0] + dirs[1] * dirs[1])
+        else:
+            x, y = zz * dirs[0] + t[0], zz * dirs[1] + t[1]
+            az, d = np.arctan2(y, x), np.sqrt(x * x + y * y)
+        return self._detect(d, az, h, valid, no_return, dirs, t, camera_height, ground_normal)
+
+    def process_points(self, points, T_level_camera, camera_height=None, ground_normal=None):
+        """points: organised (height, width, 3) xyz in the optical frame (PointCloud2 layout), NaN = no return."""
+        pts = np.asarray(points, dtype=np.float32)
+        if pts.shape != (self.height, self.width, 3):
+            raise ValueError(f"point array is {pts.shape}, expected {(self.height, self.width, 3)}")
+        if self._stride > 1:
+            pts = pts[::self._stride, ::self._stride]
+        pts = pts.reshape(-1, 3)
+        R, t = self._rotation(T_level_camera)
+        with np.errstate(invalid="ignore"):
+            valid = np.all(np.isfinite(pts), axis=1) & (pts[:, 2] > 0)
+            no_return = np.isnan(pts[:, 2]) | (pts[:, 2] == np.inf)
+        q = [np.where(valid, np.ascontiguousarray(pts[:, i]), np.float32(0.0)) for i in range(3)]
+        px, py, pz = (R[i, 0] * q[0] + R[i, 1] * q[1] + R[i, 2] * q[2] + t[i] for i in range(3))
+        az, d = np.arctan2(py, px), np.sqrt(px * px + py * py)
+        return self._detect(d, az, pz, valid, no_return, self._directions(R), t, camera_height, ground_normal)
+
+    # ---------------------------------------------------------------- core
+    def _detect(self, d, az, h, valid, no_return, dirs, t, camera_height, ground_normal):
+        cfg, lay = self.config, self.layout
+        nb, nd, res = lay.count, self.n_cells, cfg.distance_resolution
+        warnings = []
+        beam = np.rint((az - np.float32(lay.angle_min)) * np.float32(1.0 / lay.angle_increment))
+        use = valid & (beam >= 0) & (beam < nb) & (d >= cfg.range_min) & (d < cfg.range_max)
+        n_valid, n_used = int(np.count_nonzero(valid)), int(np.count_nonzero(use))
+        inf = np.full(nb, np.inf, dtype=np.float32)
+        if n_used == 0:
+            warnings.append("no usable depth returns in this frame (all NaN/inf/zero or out of range): "
+                            "publishing an all-inf scan")
+            return ObstacleScan(inf, inf.copy(), inf.copy(), lay, cfg.range_min, cfg.range_max,
+                                n_valid, 0, warnings)
+        # Counting sort: cell id = beam * nd + distance cell, so sorted cell ids are "group by beam, sort by
+        # distance". Unused pixels go to a dump cell past the end.
+        bi = np.where(use, beam, np.float32(0.0)).astype(np.int32)
+        di = np.where(use, d * np.float32(1.0 / res), np.float32(0.0)).astype(np.int32)
+        cell = np.where(use, bi * nd + di, self._dump)
+        ncell = self._dump + 1
+        cnt = np.bincount(cell, minlength=ncell)[:-1]
+        nz = np.flatnonzero(cnt)                          # non-empty cells in (beam, distance) order
+        c = cnt[nz]
+        zc = np.bincount(cell, weights=h, minlength=ncell)[nz] / c
+        dc = np.bincount(cell, weights=d, minlength=ncell)[nz] / c
+        bm = nz // nd
+        kb = nz - bm * nd
+        M = nz.size
+        pos = np.arange(M)
+
+        # -------- positive obstacles: consecutive returns (up to neighbour_cells back) rising steeply by at
+        # least min_obstacle_height; the shortest such pair wins and gives the first cell of the rise.
+        found = np.zeros(M, dtype=bool)
+        start = np.zeros(M, dtype=np.int64)
+        for i in range(1, min(int(cfg.neighbour_cells), M - 1) + 1):   # a few lags, each over all cells
+            rise = zc[i:] - zc[:-i]
+            hit = ((bm[i:] == bm[:-i]) & (rise >= cfg.min_obstacle_height)
+                   & (rise >= self._tan * (dc[i:] - dc[:-i])) & ~found[i:])
+            start[i:][hit] = pos[:-i][hit] + 1
+            found[i:] |= hit
+        # An extended steep slope rises only a little between neighbouring cells: also compare every cell with
+        # the last return at least min_obstacle_height / tan(max_angle) before it (same two conditions).
+        posmap = np.full(nb * nd, -1, dtype=np.int64)
+        posmap[nz] = pos
+        last_incl = np.maximum.accumulate(posmap.reshape(nb, nd), axis=1).reshape(-1)
+        back = kb - self._slope_window_cells
+        j = np.where(back >= 0, last_incl[np.clip(nz - self._slope_window_cells, 0, None)], -1)
+        jc = np.clip(j, 0, None)
+        rise = zc - zc[jc]
+        hit = ((j >= 0) & (rise >= cfg.min_obstacle_height) & (rise >= self._tan * (dc - dc[jc])) & ~found)
+        start[hit] = jc[hit] + 1
+        found |= hit
+        slope = inf.copy()
+        if np.any(found):
+            # Refine where the rise begins: after the last cell between the pair's base j and k that is still
+            # within half the (capped) rise of the base. A small constant loop over offsets, vectorised over hits.
+            k_hit = np.flatnonzero(found)
+            j_hit = start[k_hit] - 1
+            base = zc[j_hit] + 0.5 * np.minimum(zc[k_hit] - zc[j_hit], cfg.min_obstacle_height)
+            last_low = j_hit.copy()
+            for o in range(1, max(self._slope_window_cells, int(cfg.neighbour_cells)) + 1):
+                m = j_hit + o
+                low = (m < k_hit) & (zc[np.minimum(m, M - 1)] <= base)
+                last_low = np.where(low, m, last_low)
+            np.minimum.at(slope, bm[k_hit], (kb[last_low + 1] * res).astype(np.float32))
+
+        # -------- negative obstacles (near point within max_obstacle_dist)
+        hike = inf.copy()
+        if M > 1:
+            same = bm[1:] == bm[:-1]
+            dp = dc[:-1]
+            gap = dc[1:] - dp
+            near = same & (dp <= cfg.max_obstacle_dist)
+            hole = near & (gap > cfg.min_hole_diameter)          # a) the original hike test
+            if cfg.enable_depression_test:                        # b) gap, then a return below ground level
+                zmin = np.full(ncell, np.inf, dtype=np.float32)
+                np.minimum.at(zmin, cell, h)
+                zlo = zmin[nz]
+                cand = np.flatnonzero(near & (gap >= cfg.min_hole_gap)
+                                      & (zlo[1:] < zc[:-1] + cfg.hole_reference_window))
+                if cand.size:
+                    key = bm * (2.0 * cfg.range_max) + dc         # increasing along the list
+                    lo = np.searchsorted(key, key[cand] - cfg.hole_reference_window, side="left")
+                    idx = np.empty(2 * cand.size, dtype=np.int64)
+                    idx[0::2], idx[1::2] = lo, cand + 1
+                    zref = np.minimum.reduceat(np.append(zc, np.inf), idx)[0::2]
+                    deep = zlo[cand + 1] < zref - cfg.min_hole_depth
+                    hole[cand[deep]] = True
+            if np.any(hole):
+                np.minimum.at(hike, bm[:-1][hole], dp[hole].astype(np.float32))
+        if cfg.enable_vanish_test and np.any(no_return):          # c) expected ground, no return
+            hike = np.minimum(hike, self._vanish(no_return, dirs, t, camera_height, ground_normal, bm, dc))
+
+        hike = np.where(np.isfinite(hike), np.maximum(hike, np.float32(cfg.range_min)), np.inf)
+        slope = np.where(np.isfinite(slope), np.maximum(slope, np.float32(cfg.range_min)), np.inf)
+        hike, slope = hike.astype(np.float32), slope.astype(np.float32)
+        combined = np.minimum(hike, slope)
+        return ObstacleScan(hike, slope, combined, lay, cfg.range_min, cfg.range_max, n_valid, n_used, warnings)
+
+    def _vanish(self, no_return, dirs, t, camera_height, ground_normal, bm, dc):
+        """Per beam: where at least vanish_min_pixels no-return rays would have met the rover's ground plane
+        within max_obstacle_dist, report the last return before the nearest such point (the near rim)."""
+        cfg, lay = self.config, self.layout
+        nb = lay.count
+        out = np.full(nb, np.inf, dtype=np.float32)
+        H = cfg.camera_height if camera_height is None else float(camera_height)
+        n = np.array([0.0, 0.0, 1.0]) if ground_normal is None else np.asarray(ground_normal, dtype=float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-9 or not np.isfinite(H):
+            raise ValueError(f"bad ground plane: normal {ground_normal!r}, camera_height {camera_height!r}")
+        n = (n / np.linalg.norm(n)).astype(np.float32)
+        dd = dirs[:, np.flatnonzero(no_return)]
+        # The ray must meet both the rover's own ground plane and the level plane at the same height within
+        # range (g = the farther of the two), so neither a rover pitched up on a rock nor one facing down a
+        # slope expects returns from rays that could legitimately pass over the terrain.
+        g = np.zeros(dd.shape[1], dtype=np.float32)
+        beam_dir = None
+        for normal in (n, np.array([0.0, 0.0, 1.0], dtype=np.float32)):
+            along = normal[0] * dd[0] + normal[1] * dd[1] + normal[2] * dd[2]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                s = np.where(along < -1e-6, (-H - float(normal @ t)) / along, np.inf)
+                gx, gy = s * dd[0] + t[0], s * dd[1] + t[1]
+                gi = np.sqrt(gx * gx + gy * gy)
+            gi = np.where(np.isfinite(gi), gi, np.inf)
+            if beam_dir is None:
+                beam_dir = np.arctan2(dd[1], dd[0]) if (t[0] == 0 and t[1] == 0) else np.arctan2(gy, gx)
+            g = np.maximum(g, gi)
+        beam = np.rint((beam_dir - lay.angle_min) / lay.angle_increment)
+        ok = (g >= cfg.range_min) & (g <= cfg.max_obstacle_dist) & (beam >= 0) & (beam < nb)
+        if not np.any(ok):
+            return out
+        b = beam[ok].astype(np.int64)
+        count = np.bincount(b, minlength=nb)
+        gmin = np.full(nb, np.inf)
+        np.minimum.at(gmin, b, g[ok])
+        rows = np.flatnonzero(count >= max(1, int(cfg.vanish_min_pixels)))
+        if rows.size == 0:
+            return out
+        key = bm * (2.0 * cfg.range_max) + dc
+        j = np.searchsorted(key, rows * (2.0 * cfg.range_max) + gmin[rows], side="right") - 1
+        jc = np.clip(j, 0, None)
+        has_prev = (j >= 0) & (bm[jc] == rows)
+        out[rows] = np.where(has_prev, dc[jc], cfg.range_min)   # last return before the vanished ground
+        return out
