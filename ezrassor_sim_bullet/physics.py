@@ -5,6 +5,7 @@ issue 7) can be dropped in. Wheel order everywhere: WHEELS = left front, left ba
 Poses are of the URDF `base_link` frame (on the wheel axles), not of a centre of mass.
 """
 import abc
+import functools
 import importlib.util
 import os
 import re
@@ -70,6 +71,14 @@ class PhysicsBackend(abc.ABC):
         """(positions, velocities, applied torques) arrays for the named joints."""
 
     @abc.abstractmethod
+    def wheel_rates_torques(self):
+        """(velocities, applied torques) of the four wheel joints as lists (fast path, every step)."""
+
+    @abc.abstractmethod
+    def body_yaw_rate(self):
+        """Angular velocity about base_link's own z axis (rad/s) (fast path, every step)."""
+
+    @abc.abstractmethod
     def wheel_normal_forces(self):
         """Total normal contact force on each wheel (N, WHEELS order)."""
 
@@ -126,6 +135,14 @@ class BulletBackend(PhysicsBackend):
             self.renderer = "egl" if self._load_egl() else "tiny"
         elif renderer != "tiny":
             raise ValueError(f"renderer must be 'egl' or 'tiny', got {renderer!r}")
+        # per-step calls bypass BulletClient's attribute wrapper (measurable at thousands of steps/s)
+        cid = {"physicsClientId": self.p._client}
+        self._stepSimulation = functools.partial(pybullet.stepSimulation, **cid)
+        self._getJointStates = functools.partial(pybullet.getJointStates, **cid)
+        self._getBasePose = functools.partial(pybullet.getBasePositionAndOrientation, **cid)
+        self._getBaseVelocity = functools.partial(pybullet.getBaseVelocity, **cid)
+        self._getContactPoints = functools.partial(pybullet.getContactPoints, **cid)
+        self._setJointMotorControlArray = functools.partial(pybullet.setJointMotorControlArray, **cid)
         self._tmp = tempfile.TemporaryDirectory(prefix="ezsim_")
         self.terrain = None
         self.rover = None
@@ -146,10 +163,11 @@ class BulletBackend(PhysicsBackend):
         tex_id = -1
         if texture is not None:
             # EGL: every texture must be loaded before the heightfield exists (pybullet_notes.md).
-            # PyBullet drapes image row 0 over the terrain's +y edge, so store the texture flipped.
+            # PyBullet drapes the image file with row 0 on the terrain's -y edge and column 0 on its +x edge
+            # (checked from above in both renderers), so mirror the columns; cv2 writes BGR.
             path = os.path.join(self._tmp.name, "terrain.png")
             import cv2
-            cv2.imwrite(path, np.ascontiguousarray(texture[::-1, :, ::-1]))
+            cv2.imwrite(path, np.ascontiguousarray(texture[:, ::-1, ::-1]))
             tex_id = p.loadTexture(path)
         shape = p.createCollisionShape(p.GEOM_HEIGHTFIELD, meshScale=[cell_m, cell_m, 1.0],
                                        heightfieldData=h.ravel(), numHeightfieldRows=nx, numHeightfieldColumns=ny)
@@ -199,6 +217,7 @@ class BulletBackend(PhysicsBackend):
         if missing:
             raise ValueError(f"rover URDF lacks joints {missing}")
         self.wheel_idx = [self.joint_index[n] for n in WHEELS]
+        self._wheel_slot = {j: k for k, j in enumerate(self.wheel_idx)}
         dyn = p.getDynamicsInfo(self.rover, -1)
         self._com_in_link = (tuple(dyn[3]), tuple(dyn[4]))   # base COM frame relative to base_link
         self._link_in_com = p.invertTransform(*self._com_in_link)
@@ -212,6 +231,13 @@ class BulletBackend(PhysicsBackend):
                                     forces=[0.0] * len(self.joint_index))
         return self.rover
 
+    @staticmethod
+    def _mul_q(a, b):
+        ax, ay, az, aw = a
+        bx, by, bz, bw = b
+        return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+                aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
     def reset_rover(self, position, quat, joint_positions=None):
         p = self.p
         com_pos, com_orn = p.multiplyTransforms(list(position), list(quat), *self._com_in_link)
@@ -222,9 +248,8 @@ class BulletBackend(PhysicsBackend):
             p.resetJointState(self.rover, j, angle, 0.0)
 
     def set_wheel_velocities(self, targets, max_torque):
-        self.p.setJointMotorControlArray(self.rover, self.wheel_idx, self.pb.VELOCITY_CONTROL,
-                                         targetVelocities=[float(v) for v in targets],
-                                         forces=[float(max_torque)] * 4)
+        self._setJointMotorControlArray(self.rover, self.wheel_idx, self.pb.VELOCITY_CONTROL,
+                                        targetVelocities=targets, forces=[max_torque] * 4)
 
     def set_joint_positions(self, names, targets, max_velocity, max_force):
         for n, t in zip(names, targets):
@@ -238,7 +263,7 @@ class BulletBackend(PhysicsBackend):
                                          forces=[float(max_force)] * len(names))
 
     def step(self):
-        self.p.stepSimulation()
+        self._stepSimulation()
 
     # --- state -------------------------------------------------------------------------------------------
     def base_state(self):
@@ -246,21 +271,36 @@ class BulletBackend(PhysicsBackend):
         com_pos, com_orn = p.getBasePositionAndOrientation(self.rover)
         pos, orn = p.multiplyTransforms(com_pos, com_orn, *self._link_in_com)
         v, w = p.getBaseVelocity(self.rover)
-        v = np.asarray(v) + np.cross(w, np.asarray(pos) - np.asarray(com_pos))
-        return np.asarray(pos), np.asarray(orn), v, np.asarray(w)
+        r = np.asarray(pos) - np.asarray(com_pos)
+        w = np.asarray(w)
+        v = np.asarray(v) + np.array([w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]])
+        return np.asarray(pos), np.asarray(orn), v, w
 
     def joint_states(self, names):
         states = self.p.getJointStates(self.rover, [self.joint_index[n] for n in names])
         return (np.array([s[0] for s in states]), np.array([s[1] for s in states]),
                 np.array([s[3] for s in states]))
 
+    def wheel_rates_torques(self):
+        st = self._getJointStates(self.rover, self.wheel_idx)
+        return [s[1] for s in st], [s[3] for s in st]
+
+    def body_yaw_rate(self):
+        _, (x, y, z, w) = self._getBasePose(self.rover)
+        _, om = self._getBaseVelocity(self.rover)
+        # z axis of the body in the world (third column of R); base COM frame has base_link's rotation
+        # composed with the inertial rotation, so rotate by that first
+        x, y, z, w = self._mul_q((x, y, z, w), self._link_in_com[1])
+        return (om[0] * 2 * (x * z + w * y) + om[1] * 2 * (y * z - w * x) + om[2] * (1 - 2 * (x * x + y * y)))
+
     def wheel_normal_forces(self):
-        p = self.p
-        out = np.zeros(4)
-        for k, j in enumerate(self.wheel_idx):
-            pts = p.getContactPoints(bodyA=self.rover, linkIndexA=j)
-            if pts:
-                out[k] = sum(c[9] for c in pts)
+        out = [0.0, 0.0, 0.0, 0.0]
+        pts = self._getContactPoints(self.rover)
+        slot = self._wheel_slot
+        for c in pts:            # a handful of contact points per step
+            k = slot.get(c[3])
+            if k is not None:
+                out[k] += c[9]
         return out
 
     def obstacle_contacts(self):

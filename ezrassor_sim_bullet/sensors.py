@@ -175,8 +175,8 @@ class WheelOdometry:
         self.t = float(t)
 
     def update(self, dt, wheel_speeds):
-        """wheel_speeds: (4,) rad/s in WHEELS order (left front, left back, right front, right back)."""
-        ws = np.asarray(wheel_speeds, dtype=float)
+        """wheel_speeds: 4 rad/s in WHEELS order (left front, left back, right front, right back)."""
+        ws = wheel_speeds
         wl = 0.5 * (ws[0] + ws[1])
         wr = 0.5 * (ws[2] + ws[3])
         self.v = self.radius * (wl + wr) / 2.0
@@ -184,7 +184,8 @@ class WheelOdometry:
         mid = self.yaw + 0.5 * self.w * dt
         self.x += self.v * dt * math.cos(mid)
         self.y += self.v * dt * math.sin(mid)
-        self.yaw = math.atan2(math.sin(self.yaw + self.w * dt), math.cos(self.yaw + self.w * dt))
+        yaw = self.yaw + self.w * dt
+        self.yaw = math.atan2(math.sin(yaw), math.cos(yaw))
         self.distance += abs(self.v) * dt
         self.t += dt
 
@@ -207,24 +208,35 @@ class RegolithSlip:
         self.max_slip = float(max_slip)
         self.tau = float(time_constant)
         self.enabled = bool(enabled)
-        self.ratio = np.zeros(4)
+        self.ratio = [0.0] * 4
 
     def reset(self):
-        self.ratio = np.zeros(4)
+        self.ratio = [0.0] * 4
 
     def update(self, dt, torques, normal_forces, wheel_radius, directions):
-        """Low-pass the per-wheel traction coefficient; torques and directions (sign of commanded speed)."""
+        """Low-pass the per-wheel traction coefficient (4 wheels; plain floats, called every physics step).
+        torques: applied wheel torques; directions: commanded wheel speeds (only their sign matters)."""
         if not self.enabled:
             return
-        n = np.maximum(np.asarray(normal_forces, dtype=float), 1.0)
-        c = np.asarray(torques, dtype=float) * np.sign(directions) / (wheel_radius * n)
-        c = np.where(np.asarray(normal_forces) > 0.5, c, self.ratio)   # airborne wheel: keep the last value
         a = dt / (self.tau + dt)
-        self.ratio += a * (np.clip(c, 0.0, self.cmax) - self.ratio)
+        for k in range(4):
+            n = normal_forces[k]
+            if n <= 0.5:          # airborne wheel: keep the last value
+                continue
+            d = directions[k]
+            c = torques[k] / (wheel_radius * n) * (1.0 if d > 0 else -1.0 if d < 0 else 0.0)
+            c = min(max(c, 0.0), self.cmax)
+            self.ratio[k] += a * (c - self.ratio[k])
+
+    def slip_list(self):
+        """Slip ratio per wheel in [0, max_slip] (list of 4 floats)."""
+        if not self.enabled:
+            return [0.0] * 4
+        out = []
+        for r in self.ratio:
+            x = min(max(r / self.cmax, 0.0), 0.999)
+            out.append(min(max(-(self.K / self.L) * math.log1p(-x), 0.0), self.max_slip))
+        return out
 
     def slip(self):
-        """Slip ratio per wheel in [0, max_slip]."""
-        if not self.enabled:
-            return np.zeros(4)
-        x = np.clip(self.ratio / self.cmax, 0.0, 0.999)
-        return np.clip(-(self.K / self.L) * np.log1p(-x), 0.0, self.max_slip)
+        return np.array(self.slip_list())

@@ -31,7 +31,7 @@ class SimConfig:
     depth_noise_std: float = 0.0     # m of gaussian depth noise at 1 m range (grows with z^2); 0 = exact
     black_sky: bool = True           # paint pixels with no return black (lunar sky)
     # physics
-    time_step: float = 1.0 / 240.0
+    time_step: float = 1.0 / 120.0   # s; 1/240 gives the same motion within ~1 % at twice the cost
     solver_iterations: int = 50
     gravity: float = 1.62
     sphere_wheels: bool = True       # sphere wheel collisions of the URDF radius (roll smoother on heightfields)
@@ -48,6 +48,9 @@ class SimConfig:
     max_angular_speed: float = 2.0   # rad/s
     max_angular_accel: float = 3.0   # rad/s^2
     cmd_timeout: float = 0.5         # s: wheels brake when the last cmd_vel is older
+    yaw_rate_kp: float = 1.0         # base controller closes the loop on the body yaw rate (gyro-aided
+    yaw_rate_ki: float = 4.0         #   skid steering); both 0 = open-loop diff drive
+    yaw_rate_i_max: float = 1.5      # rad/s anti-windup bound of the integral term
     # regolith slip (Janosi-Hanamoto), see sensors.RegolithSlip
     slip_enabled: bool = True
     shear_modulus: float = 0.0178
@@ -224,8 +227,11 @@ class Simulation:
         self._cmd = (0.0, 0.0)
         self._cmd_time = -1e9
         self._ramped = [0.0, 0.0]
-        self._wheel_angle = np.zeros(4)
-        self._wheel_rate = np.zeros(4)
+        self._yaw_i = 0.0
+        self._actuators_sent = None
+        self._wheel_angle = [0.0] * 4
+        self._wheel_rate = [0.0] * 4
+        self._slip_now = [0.0] * 4
         self.backend.reset_rover((x, y, z), q, {ARMS[0]: arm, ARMS[1]: arm})
         self.odom_origin = (float(x), float(y), float(yaw))
         self.odometry.reset(0.0, 0.0, 0.0, self.time)
@@ -234,31 +240,51 @@ class Simulation:
 
     # ----- physics step -------------------------------------------------------------------------------------
     def _step_once(self):
+        # Runs once per physics step: plain floats, no small-array numpy (its call overhead dominates here).
         c, dt, be = self.cfg, self.dt, self.backend
         fresh = (self.time - self._cmd_time) <= c.cmd_timeout
         v_t, w_t = self._cmd if fresh else (0.0, 0.0)
         v, w = self._ramped
-        v += float(np.clip(v_t - v, -c.max_linear_accel * dt, c.max_linear_accel * dt))
-        w += float(np.clip(w_t - w, -c.max_angular_accel * dt, c.max_angular_accel * dt))
+        dv, dw = c.max_linear_accel * dt, c.max_angular_accel * dt
+        v += min(max(v_t - v, -dv), dv)
+        w += min(max(w_t - w, -dw), dw)
         self._ramped = [v, w]
-        wl = (v - w * c.track / 2.0) / c.wheel_radius
-        wr = (v + w * c.track / 2.0) / c.wheel_radius
-        enc_target = np.array([wl, wl, wr, wr])
-        s = self.slip.slip()
-        be.set_wheel_velocities(enc_target * (1.0 - s), c.max_wheel_torque)
-        for k in range(2):
-            if self._arm_rate[k] != 0.0:
-                self._arm_target[k] = float(np.clip(self._arm_target[k] + self._arm_rate[k] * dt, -0.6, 1.75))
-        be.set_joint_positions(ARMS, self._arm_target, max(c.arm_speed, 1e-3), c.arm_torque)
-        be.set_joint_velocities(DRUMS, self._drum_rate, c.drum_torque)
+        # yaw-rate loop: skid steering delivers only part of the kinematic yaw rate (lateral wheel scrub)
+        if v_t == 0.0 and w_t == 0.0 and v == 0.0 and w == 0.0:
+            self._yaw_i = 0.0
+            w_wheels = 0.0
+        elif c.yaw_rate_kp == 0.0 and c.yaw_rate_ki == 0.0:
+            w_wheels = w
+        else:
+            err = w - be.body_yaw_rate()
+            self._yaw_i = min(max(self._yaw_i + c.yaw_rate_ki * err * dt, -c.yaw_rate_i_max), c.yaw_rate_i_max)
+            w_wheels = w + c.yaw_rate_kp * err + self._yaw_i
+        wl = (v - w_wheels * c.track / 2.0) / c.wheel_radius
+        wr = (v + w_wheels * c.track / 2.0) / c.wheel_radius
+        enc_target = (wl, wl, wr, wr)
+        s = self._slip_now
+        be.set_wheel_velocities([enc_target[k] * (1.0 - s[k]) for k in range(4)], c.max_wheel_torque)
+        if self._arm_rate[0] != 0.0 or self._arm_rate[1] != 0.0:
+            for k in range(2):
+                self._arm_target[k] = min(max(self._arm_target[k] + self._arm_rate[k] * dt, -0.6), 1.75)
+        actuators = (tuple(self._arm_target), tuple(self._drum_rate))
+        if actuators != self._actuators_sent:     # motor settings persist in the engine until changed
+            be.set_joint_positions(ARMS, self._arm_target, max(c.arm_speed, 1e-3), c.arm_torque)
+            be.set_joint_velocities(DRUMS, self._drum_rate, c.drum_torque)
+            self._actuators_sent = actuators
         be.step()
         self.steps += 1
-        _, vel, torque = be.joint_states(WHEELS)
-        self.slip.update(dt, torque, be.wheel_normal_forces(), c.wheel_radius, enc_target)
-        enc = vel / (1.0 - s)          # the encoder turns with the wheel; the ground moved (1 - s) of that
+        vel, torque = be.wheel_rates_torques()
+        if self.slip.enabled:
+            self.slip.update(dt, torque, be.wheel_normal_forces(), c.wheel_radius, enc_target)
+        # the encoder turns with the wheel; the ground under it moved only (1 - s) of that
+        enc = [vel[k] / (1.0 - s[k]) for k in range(4)]
+        self._slip_now = self.slip.slip_list()
         self._wheel_rate = enc
-        self._wheel_angle += enc * dt
+        for k in range(4):
+            self._wheel_angle[k] += enc[k] * dt
         self.odometry.update(dt, enc)
+        self.odometry.t = self.time
 
     # ----- sensors ------------------------------------------------------------------------------------------
     def ground_truth(self):
@@ -288,7 +314,7 @@ class Simulation:
 
     def wheel_slip(self):
         """Current model slip ratio per wheel (WHEELS order)."""
-        return self.slip.slip()
+        return np.array(self._slip_now)
 
     def camera_pose(self):
         gt = self.ground_truth()

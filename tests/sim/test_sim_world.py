@@ -111,3 +111,24 @@ def test_box_hole_depth_matches_ray_cast(box_hole_sims, renderer):
     fin = np.isfinite(ren)
     assert (fin & (dist < hole.radius + 0.06) & (pts_w[:, 2] < -0.05)).sum() > 10
     assert not np.any(fin & (dist < hole.radius - 0.1) & (pts_w[:, 2] > -0.02))
+
+
+@pytest.mark.parametrize("renderer", ["egl", "tiny"])
+def test_texture_lies_where_the_grid_says(renderer):
+    """Texture row r <-> +y, column <-> +x (like heights): a red +x+y quadrant renders at +x+y."""
+    from ezrassor_sim_bullet import sensors
+    spec = make_world("flat", seed=0, size_m=20.0, cell_m=0.5, texture=False)
+    tex = np.full((100, 150, 3), 128, np.uint8)
+    tex[50:, 75:] = (255, 0, 0)          # +x +y quadrant
+    tex[:50, :75] = (0, 0, 255)          # -x -y quadrant
+    spec.texture = tex
+    with Simulation(spec, SimConfig(renderer=renderer, camera_width=80, camera_height=60,
+                                    camera_far=40.0)) as sim:
+        sim.set_pose(-100.0, -100.0, 0.0)           # rover out of the way
+        T = np.eye(4)
+        T[:3, :3] = np.diag([1.0, -1.0, -1.0])      # looking straight down: image right = +x, up = +y
+        T[:3, 3] = (0.0, 0.0, 25.0)
+        rgb, _ = sim.backend.render(80, 60, sensors.view_matrix_gl(T), sim._proj)
+    assert rgb[15, 55, 0] > 150 and rgb[15, 55, 2] < 60       # top right = (+x, +y): red
+    assert rgb[45, 25, 2] > 150 and rgb[45, 25, 0] < 60       # bottom left = (-x, -y): blue
+    assert abs(int(rgb[15, 25, 0]) - int(rgb[15, 25, 2])) < 20   # (-x, +y): grey
