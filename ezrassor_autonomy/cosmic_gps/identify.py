@@ -175,7 +175,13 @@ def identify(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol=0.0, n_bright=8, 
                 tried += len(cand)
                 if rel_tol > 0:
                     th_cat = _sep(cat.xyz[cand[:, [0, 0, 1]]], cat.xyz[cand[:, [1, 2, 2]]])
-                    scale = (th_cat / theta[None, :]).mean(axis=1)
+                    ratio = th_cat / theta[None, :]
+                    scale = ratio.mean(axis=1)
+                    # the three sides must agree on one scale (the triangle's shape is scale-free)
+                    consistent = np.all(np.abs(ratio - scale[:, None]) <= 2.0 * tol_rad / theta[None, :], axis=1)
+                    cand, scale = cand[consistent], scale[consistent]
+                    if len(cand) == 0:
+                        continue
                     vk = rays(xy_norm, scale)                          # (K, N, 3)
                     R = wahba_batch(vk[:, tri], cat.xyz[cand])
                     sky = np.einsum("kij,knj->kni", R, vk)

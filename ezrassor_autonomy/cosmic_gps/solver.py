@@ -40,6 +40,7 @@ class SolverConfig:
     fov_blind_min_deg: float = 10.0
     fov_blind_max_deg: float = 45.0
     fov_blind_step: float = 0.03
+    fov_blind_n_bright: int = 6
     catalog_path: str = DEFAULT_BSC_PATH
 
     @classmethod
@@ -148,7 +149,7 @@ def solve(image, t, camera, body="earth", up_cam=None, config=None, ut1_utc=None
         for fov in hyps:
             cam = Camera.from_fov(camera.width, camera.height, fov, cx=camera.cx, cy=camera.cy,
                                   k1=camera.k1, k2=camera.k2)
-            ident = _identify(det, cam, cfg, rel_tol=cfg.fov_blind_step)
+            ident = _identify(det, cam, cfg, rel_tol=cfg.fov_blind_step, n_bright=cfg.fov_blind_n_bright)
             if ident is not None:
                 cam = cam.with_focal(cam.fx / ident.scale)
                 break
@@ -169,11 +170,12 @@ def solve(image, t, camera, body="earth", up_cam=None, config=None, ut1_utc=None
     return fix
 
 
-def _identify(det, cam, cfg, rel_tol=0.0):
+def _identify(det, cam, cfg, rel_tol=0.0, n_bright=None):
     mag = choose_mag_limit(cam, cfg)
     max_sep = math.ceil(cam.diagonal_fov_deg / 2.0) * 2.0
     tol = max(cfg.tol_px / cam.fx, math.radians(cfg.tol_floor_arcsec / 3600.0))
-    return identify(_normalised(cam, det.xy), mag, max_sep, tol, rel_tol=rel_tol, n_bright=cfg.n_bright,
+    return identify(_normalised(cam, det.xy), mag, max_sep, tol, rel_tol=rel_tol,
+                    n_bright=cfg.n_bright if n_bright is None else n_bright,
                     verify_mag=mag + cfg.verify_mag_offset, false_alarm=cfg.false_alarm,
                     min_matches=cfg.min_matches, path=cfg.catalog_path)
 

@@ -1,0 +1,211 @@
+#!/usr/bin/env python3
+"""Benchmark `cosmic_gps`: position from synthetic zenith star images, ours vs cedar-solve 0.5.1 (tetra3 fork).
+
+200 random images (Earth and Moon alternately, 1280x960, horizontal FOV 12-40 deg, rover tilt 0.5 deg x |N(0,1)|,
+shot + read noise, 5 hot pixels, 0-3 false stars, every star 2 arcsec rms off its BSC place to stand for the
+real sky's proper motion and catalogue rounding).  The vertical (true tilt) is given to both solvers; then the
+same with a tilt-sensor error of 0.01-0.02 deg; then FOV-blind on a subset.  cedar-solve is installed here with
+`pip install --no-deps cedar-solve==0.5.1` if missing (its pins cannot be met under numpy 2) and runs on the
+Earth images with the FOV hinted to within 1 deg.  Usage: bench_cosmic_gps.py [N_IMAGES] [N_BLIND]
+"""
+import importlib
+import logging
+import math
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+from PIL import Image
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+from bench._common import write_result, OUT_DIR  # noqa: E402
+from ezrassor_autonomy.cosmic_gps import camera, simulate, sky, solver  # noqa: E402
+
+FALSE_FIX_ARCSEC = 360.0    # a "fix" more than 0.1 deg off (11 km Earth, 3 km Moon; a misidentification is
+                            # degrees off) counts as a false fix; accuracy is reported by the median and p95
+
+
+def load_peer():
+    try:
+        importlib.import_module("tetra3")
+    except ImportError:
+        print("installing cedar-solve 0.5.1 (--no-deps) for the peer run")
+        subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "cedar-solve==0.5.1"],
+                       check=False)
+        importlib.invalidate_caches()
+    try:
+        np.math = math        # cedar-solve 0.5.1 still calls np.math.factorial (gone in numpy 2)
+        tetra3 = importlib.import_module("tetra3")
+        logging.getLogger("tetra3").setLevel(logging.WARNING)
+        t3 = tetra3.Tetra3()
+        logging.getLogger("tetra3.Tetra3").setLevel(logging.WARNING)
+        for h in logging.getLogger("tetra3.Tetra3").handlers:
+            h.setLevel(logging.WARNING)
+        return t3
+    except Exception as exc:  # the peer is optional: report it as missing
+        print(f"cedar-solve unavailable: {exc}")
+        return None
+
+
+def random_time(rng):
+    return f"2026-{rng.integers(1, 13):02d}-{rng.integers(1, 29):02d}T{rng.integers(0, 24):02d}:" \
+           f"{rng.integers(0, 60):02d}:{rng.integers(0, 60):02d}"
+
+
+def perturb(up, angle_deg, rng):
+    """Tilt the vector `up` by angle_deg about a random perpendicular axis."""
+    a = np.cross(up, rng.normal(size=3))
+    a /= np.linalg.norm(a)
+    return simulate._rotation_about(a, math.radians(angle_deg)) @ up
+
+
+def peer_solve(t3, img, cam, up_cam, fov_hint, frame):
+    uv, _ = cam.project(up_cam[None])
+    pil = Image.fromarray(img.astype(np.float32))
+    t0 = time.perf_counter()
+    kw = dict(target_pixel=np.array([[uv[0, 1], uv[0, 0]]]))
+    if fov_hint is not None:
+        kw.update(fov_estimate=fov_hint, fov_max_error=1.0)
+    try:
+        res = t3.solve_from_image(pil, **kw)
+    except Exception as exc:
+        print(f"  peer raised {type(exc).__name__}: {exc}")
+        res = {"RA": None}
+    ms = (time.perf_counter() - t0) * 1e3
+    if res.get("RA") is None:
+        return None, ms
+    ra = np.ravel(res["RA_target"])[0]
+    dec = np.ravel(res["Dec_target"])[0]
+    from ezrassor_autonomy.cosmic_gps.catalog import radec_to_xyz
+    lat, lon = frame.latlon_from_icrs(radec_to_xyz(ra, dec))
+    return (float(lat), float(lon)), ms
+
+
+def summarise(prefix, errs_km, ok, n_eligible_mask, ms, radius_km):
+    """errs_km: error (nan if no fix); ok: fix returned.  Success = fix within FALSE_FIX_ARCSEC."""
+    errs_km = np.asarray(errs_km, float)
+    ok = np.asarray(ok, bool)
+    lim = FALSE_FIX_ARCSEC / 206264.8 * np.asarray(radius_km)
+    good = ok & (errs_km <= lim)
+    false = ok & ~(errs_km <= lim)
+    el = np.asarray(n_eligible_mask, bool)
+    out = {
+        f"{prefix}_images": int(len(ok)),
+        f"{prefix}_success_rate_pct": round(100.0 * good.mean(), 2) if len(ok) else float("nan"),
+        f"{prefix}_success_rate_ge6_stars_pct": round(100.0 * good[el].mean(), 2) if el.any() else float("nan"),
+        f"{prefix}_false_fixes": int(false.sum()),
+        f"{prefix}_median_error_km": round(float(np.median(errs_km[good])), 4) if good.any() else float("nan"),
+        f"{prefix}_p95_error_km": round(float(np.percentile(errs_km[good], 95)), 4) if good.any() else float("nan"),
+        f"{prefix}_median_ms": round(float(np.median(ms)), 2) if len(ms) else float("nan"),
+    }
+    return out
+
+
+def main():
+    n_img = int(sys.argv[1]) if len(sys.argv) > 1 else 200
+    n_blind = int(sys.argv[2]) if len(sys.argv) > 2 else 20
+    rng = np.random.default_rng(2026)
+    cfg = solver.SolverConfig(tilt_sigma_deg=0.0)
+    peer = load_peer()
+    rows = []
+    # warm-up (catalogue, reference graphs, astropy) so timings are steady-state per image
+    cam_w = camera.Camera.from_fov(1280, 960, 20.0)
+    img_w, tr_w = simulate.render_sky("earth", 0, 0, "2026-06-01T00:00:00", cam_w, rng=np.random.default_rng(0))
+    solver.solve(img_w, "2026-06-01T00:00:00", cam_w, "earth", tr_w.up_cam, cfg)
+    for fov in np.arange(12.0, 41.0, 2.0):
+        solver._identify(solver.detect_stars(img_w), camera.Camera.from_fov(1280, 960, fov), cfg)
+    t_start = time.perf_counter()
+    for k in range(n_img):
+        body = "earth" if k % 2 == 0 else "moon"
+        fov = float(rng.uniform(12.0, 40.0))
+        cam = camera.Camera.from_fov(1280, 960, fov)
+        lat, lon = simulate.random_site(rng, body, 85.0)
+        t = random_time(rng)
+        tilt = 0.5 * abs(float(rng.normal()))
+        img, tr = simulate.render_sky(body, lat, lon, t, cam, rng=rng, tilt_deg=tilt, hot_pixels=5,
+                                      false_stars=int(rng.integers(0, 4)), sky_jitter_arcsec=2.0)
+        from ezrassor_autonomy.cosmic_gps.catalog import load_bsc
+        n_view = int((load_bsc().vmag[tr.star_index] <= 6.0).sum())
+        R = tr.frame.radius_km
+        row = dict(body=body, fov=fov, lat=lat, lon=lon, n_view=n_view, radius=R)
+        t0 = time.perf_counter()
+        fx = solver.solve(img, t, cam, body, tr.up_cam, cfg)
+        row["ms"] = (time.perf_counter() - t0) * 1e3
+        row["ok"] = fx.valid
+        row["err"] = float(sky.great_circle_km(lat, lon, fx.lat_deg, fx.lon_deg, R)) if fx.valid else np.nan
+        row["est_lat"], row["est_lon"] = fx.lat_deg, fx.lon_deg
+        noisy_up = perturb(tr.up_cam, float(rng.uniform(0.01, 0.02)), rng)
+        t0 = time.perf_counter()
+        fn = solver.solve(img, t, cam, body, noisy_up, cfg)
+        row["ms_tilt"] = (time.perf_counter() - t0) * 1e3
+        row["ok_tilt"] = fn.valid
+        row["err_tilt"] = float(sky.great_circle_km(lat, lon, fn.lat_deg, fn.lon_deg, R)) if fn.valid else np.nan
+        if peer is not None and body == "earth":
+            pr, pms = peer_solve(peer, img, cam, tr.up_cam, fov, tr.frame)
+            row["peer_ok"], row["peer_ms"] = pr is not None, pms
+            row["peer_err"] = float(sky.great_circle_km(lat, lon, pr[0], pr[1], R)) if pr else np.nan
+            pn, _ = peer_solve(peer, img, cam, noisy_up, fov, tr.frame)
+            row["peer_ok_tilt"] = pn is not None
+            row["peer_err_tilt"] = float(sky.great_circle_km(lat, lon, pn[0], pn[1], R)) if pn else np.nan
+        if k < n_blind:
+            t0 = time.perf_counter()
+            fb = solver.solve(img, t, cam, body, tr.up_cam, cfg, fov_blind=True)
+            row["blind_ms"] = (time.perf_counter() - t0) * 1e3
+            row["blind_ok"] = fb.valid
+            row["blind_err"] = float(sky.great_circle_km(lat, lon, fb.lat_deg, fb.lon_deg, R)) if fb.valid else np.nan
+            if peer is not None and body == "earth":
+                pb, pbms = peer_solve(peer, img, cam, tr.up_cam, None, tr.frame)
+                row["peer_blind_ok"], row["peer_blind_ms"] = pb is not None, pbms
+                row["peer_blind_err"] = float(sky.great_circle_km(lat, lon, pb[0], pb[1], R)) if pb else np.nan
+        rows.append(row)
+        if (k + 1) % 20 == 0:
+            print(f"  {k + 1}/{n_img} images, {time.perf_counter() - t_start:.0f} s")
+
+    def col(name, sel=None):
+        return np.array([r.get(name, np.nan) for r in rows if sel is None or sel(r)], dtype=float)
+
+    fig = {"n_images": n_img, "resolution": "1280x960", "fov_range_deg": "12-40"}
+    for body in ("earth", "moon"):
+        s = lambda r, b=body: r["body"] == b  # noqa: E731
+        fig.update(summarise(f"ours_{body}", col("err", s), col("ok", s).astype(bool), col("n_view", s) >= 6,
+                             col("ms", s), col("radius", s)))
+        fig.update(summarise(f"ours_{body}_tilt_sensor", col("err_tilt", s), col("ok_tilt", s).astype(bool),
+                             col("n_view", s) >= 6, col("ms_tilt", s), col("radius", s)))
+    allr = lambda r: True  # noqa: E731
+    fig.update(summarise("ours_all", col("err", allr), col("ok", allr).astype(bool), col("n_view", allr) >= 6,
+                         col("ms", allr), col("radius", allr)))
+    # the same angular accuracy on both bodies
+    ang = col("err") / col("radius") * 206264.8
+    fig["ours_all_median_error_arcsec"] = round(float(np.nanmedian(ang)), 3)
+    if peer is not None:
+        s = lambda r: "peer_ok" in r  # noqa: E731
+        fig.update(summarise("peer_earth", col("peer_err", s), col("peer_ok", s).astype(bool),
+                             col("n_view", s) >= 6, col("peer_ms", s), col("radius", s)))
+        fig.update(summarise("peer_earth_tilt_sensor", col("peer_err_tilt", s), col("peer_ok_tilt", s).astype(bool),
+                             col("n_view", s) >= 6, col("peer_ms", s), col("radius", s)))
+        if fig["ours_earth_median_ms"] > 0:
+            fig["peer_over_ours_time_ratio"] = round(fig["peer_earth_median_ms"] / fig["ours_earth_median_ms"], 3)
+        if fig.get("ours_earth_median_error_km", 0) > 0:
+            fig["peer_over_ours_median_error_ratio"] = round(
+                fig["peer_earth_median_error_km"] / fig["ours_earth_median_error_km"], 3)
+    b = lambda r: "blind_ok" in r  # noqa: E731
+    if n_blind:
+        fig.update(summarise("ours_blind", col("blind_err", b), col("blind_ok", b).astype(bool),
+                             col("n_view", b) >= 6, col("blind_ms", b), col("radius", b)))
+        if peer is not None:
+            pb = lambda r: "peer_blind_ok" in r  # noqa: E731
+            fig.update(summarise("peer_blind_earth", col("peer_blind_err", pb), col("peer_blind_ok", pb).astype(bool),
+                                 col("n_view", pb) >= 6, col("peer_blind_ms", pb), col("radius", pb)))
+    fig["images_lt6_stars"] = int((col("n_view") < 6).sum())
+    fig["peer"] = "cedar-solve 0.5.1" if peer is not None else "unavailable"
+    os.makedirs(OUT_DIR, exist_ok=True)
+    np.savez(os.path.join(OUT_DIR, "cosmic_gps_cases.npz"),
+             **{k: np.array([r.get(k, np.nan) for r in rows], dtype=object if k == "body" else float)
+                for k in ("body", "fov", "lat", "lon", "est_lat", "est_lon", "err", "ok", "n_view")})
+    write_result("cosmic_gps", fig)
+
+
+if __name__ == "__main__":
+    main()
