@@ -15,6 +15,7 @@ so the rover's own watchdog keeps seeing fresh zeros. Pure: time comes in as a f
 import math
 
 MANUAL, AUTO, NONE = "manual", "auto", "none"
+CLOCK_JUMP = 1.0  # s: a stamp this far in the future means the clock jumped back (sim reset, bag loop): stale
 CHANNELS = ("wheels", "front_arm", "back_arm", "front_drum", "back_drum")
 
 
@@ -62,10 +63,14 @@ class CommandSwitch:
             self._auto_at = now
         return None
 
+    @staticmethod
+    def _within(now, stamp, window):
+        return stamp is not None and -CLOCK_JUMP < now - stamp <= window
+
     def source(self, now):
-        if self._manual_nonzero_at is not None and now - self._manual_nonzero_at <= self.manual_hold:
+        if self._within(now, self._manual_nonzero_at, self.manual_hold):
             return MANUAL
-        if self._auto_at is not None and now - self._auto_at <= self.timeout:
+        if self._within(now, self._auto_at, self.timeout):
             return AUTO
         return NONE
 
@@ -75,6 +80,6 @@ class CommandSwitch:
         out = dict(self._zero)
         if src != NONE:
             for ch, (value, stamp) in self._last[src].items():
-                if now - stamp <= self.timeout:
+                if self._within(now, stamp, self.timeout):
                     out[ch] = value
         return src, out

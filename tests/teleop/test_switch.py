@@ -89,3 +89,11 @@ def test_bad_input_is_rejected_with_a_reason_and_does_not_count_as_fresh():
     assert sw.output(0.0) == (NONE, sw.output(0.0)[1]) and sw.output(0.0)[1]["wheels"] == ZERO
     with pytest.raises(ValueError):
         CommandSwitch(timeout=0)
+
+
+def test_a_clock_jumping_back_does_not_make_old_commands_fresh():
+    sw = CommandSwitch(timeout=0.5, manual_hold=2.0)
+    sw.offer(MANUAL, "wheels", FWD, 100.0)
+    sw.offer(AUTO, "wheels", AUTO_CMD, 100.0)
+    src, out = sw.output(3.0)                 # simulation restarted: t = 3 s
+    assert src == NONE and out["wheels"] == ZERO
