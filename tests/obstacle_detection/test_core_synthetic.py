@@ -208,3 +208,19 @@ def test_level_rotation_helpers():
     yawed = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]]) @ R
     assert np.allclose(remove_yaw(yawed)[:, 0], remove_yaw(R)[:, 0])
     assert abs(remove_yaw(yawed)[1, 0]) < 1e-12
+
+
+def test_yaml_config_covers_the_core_and_loads():
+    import os
+
+    import yaml
+    path = os.path.join(os.path.dirname(__file__), "..", "..", "config", "obstacle_detection.yaml")
+    with open(path) as fh:
+        params = yaml.safe_load(fh)
+    core_keys = set(vars(ObstacleConfig()))
+    assert core_keys <= set(params), core_keys - set(params)
+    cfg = ObstacleConfig.from_dict({k: params[k] for k in core_keys})
+    assert (cfg.max_angle, cfg.max_obstacle_dist, cfg.min_hole_diameter) == (45.0, 4.0, 3.0)
+    with open(path) as fh:
+        lines = [ln for ln in fh if ln.strip() and not ln.startswith("#")]
+    assert all("#" in ln for ln in lines), "every key carries a comment"

@@ -1,0 +1,9 @@
+"""The obstacle_detection node under rostest (own master): see tests/ros/obstacle_detection_rostest.py."""
+import pytest
+
+from rosutil import run_rostest
+
+
+@pytest.mark.ros
+def test_obstacle_detection_node():
+    run_rostest("obstacle_detection.test")
