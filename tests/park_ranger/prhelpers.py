@@ -54,11 +54,10 @@ def bilinear(h, cell_m, origin, x, y):
             + h[j0 + 1, i0] * (1 - tx) * ty + h[j0 + 1, i0 + 1] * tx * ty)
 
 
-def synthetic_view(h, cell_m, origin, grid, x, y, yaw, rng, n_points=20000, noise_m=0.03, view_yaw=None):
-    """Points the camera would see from (x, y, yaw) on the DEM (random points in the wedge, DEM height plus
-    noise, in the level frame with an arbitrary height offset), projected to a local DEM.
-    view_yaw: the heading the local DEM is aligned to (default yaw; pass the odometry heading to model a
-    heading error)."""
+def synthetic_points(h, cell_m, origin, grid, x, y, yaw, rng, n_points=20000, noise_m=0.03, view_yaw=None):
+    """Points the camera would see from (x, y, yaw) on the DEM: random points in the view wedge, DEM height plus
+    noise, in the level frame aligned to view_yaw (default yaw; pass the odometry heading to model a heading
+    error), with an arbitrary height offset. Points beyond the DEM edge are dropped."""
     half = math.radians(grid.hfov_deg) / 2
     f = np.sqrt(rng.uniform(grid.min_range_m ** 2, grid.max_range_m ** 2, n_points))
     l = f * math.tan(half) * rng.uniform(-1, 1, n_points)
@@ -69,11 +68,16 @@ def synthetic_view(h, cell_m, origin, grid, x, y, yaw, rng, n_points=20000, nois
     vy = yaw if view_yaw is None else view_yaw
     dx, dy = wx - x, wy - y
     pts = np.stack([dx * math.cos(vy) + dy * math.sin(vy), -dx * math.sin(vy) + dy * math.cos(vy), z], axis=1)
-    # keep only points inside the DEM (the camera sees nothing past the map edge in these trials)
     ny, nx = h.shape
     inside = ((wx - origin[0]) / cell_m > 0) & ((wy - origin[1]) / cell_m > 0) & \
              ((wx - origin[0]) / cell_m < nx - 1) & ((wy - origin[1]) / cell_m < ny - 1)
-    return points_to_local_dem(pts[inside], grid)
+    return pts[inside]
+
+
+def synthetic_view(h, cell_m, origin, grid, x, y, yaw, rng, n_points=20000, noise_m=0.03, view_yaw=None):
+    """synthetic_points projected to a local DEM: (heights, mask)."""
+    return points_to_local_dem(synthetic_points(h, cell_m, origin, grid, x, y, yaw, rng, n_points, noise_m,
+                                                view_yaw), grid)
 
 
 def trajectory(h, cell_m, origin, rng, steps, step_m=2.0, margin_m=12.0):
@@ -116,7 +120,7 @@ def run_trial(pr, h, cell_m, origin, rng, steps=10, step_m=2.0, odom_noise_frac=
         odom_yaw = yaw + err
         local, mask = synthetic_view(h, cell_m, origin, pr.grid, x, y, yaw, rng, noise_m=view_noise_m,
                                      view_yaw=odom_yaw)
-        est = pr.update(odom + np.array(origin) * 0 + 0.0, odom_yaw, local, mask)
+        est = pr.update(odom, odom_yaw, local, mask)
         ests.append(est)
         if callback:
             callback(k, pr, est, truth[k])
