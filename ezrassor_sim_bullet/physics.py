@@ -167,6 +167,9 @@ class BulletBackend(PhysicsBackend):
             # (checked from above in both renderers), so mirror the columns; cv2 writes BGR.
             path = os.path.join(self._tmp.name, "terrain.png")
             import cv2
+            th, tw = texture.shape[:2]
+            if tw % 4:      # EGL uploads rows 4-byte aligned: other widths come out sheared
+                texture = cv2.resize(texture, (tw + 4 - tw % 4, th), interpolation=cv2.INTER_LINEAR)
             cv2.imwrite(path, np.ascontiguousarray(texture[:, ::-1, ::-1]))
             tex_id = p.loadTexture(path)
         shape = p.createCollisionShape(p.GEOM_HEIGHTFIELD, meshScale=[cell_m, cell_m, 1.0],

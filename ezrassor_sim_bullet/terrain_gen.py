@@ -206,8 +206,8 @@ def regolith_texture(spec, rng, px_per_m=None, max_px=2048, sun_az_deg=135.0, su
     sx, sy = xmax - xmin, ymax - ymin
     if px_per_m is None:
         px_per_m = max_px / max(sx, sy)
-    tw = int(min(max_px, max(64, round(sx * px_per_m))))
-    th = int(min(max_px, max(64, round(sy * px_per_m))))
+    tw = int(min(max_px, max(64, round(sx * px_per_m)))) // 4 * 4    # multiples of 4 (GL row alignment)
+    th = int(min(max_px, max(64, round(sy * px_per_m)))) // 4 * 4
     tcell = sx / (tw - 1)
     # multi-scale albedo noise: large patches (mare-like albedo variation) + fine grain
     patches = fractal_noise(rng, (th, tw), tcell, beta=2.2, lmin=0.5, lmax=20.0)
