@@ -1,0 +1,153 @@
+"""cosmic_gps node: sensor_msgs/Image (+ Imu attitude) -> ezrassor_autonomy/CosmicGpsFix + sensor_msgs/NavSatFix.
+
+Thin rospy shell: messages are converted by ezrassor_autonomy.ros_convert, the work is solver.solve.
+Private parameters: config/cosmic_gps.yaml.
+"""
+import math
+import threading
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import CameraInfo, Image, Imu, NavSatFix, NavSatStatus
+
+from ezrassor_autonomy import ros_convert
+from ezrassor_autonomy.geometry import quat_from_rpy, rotation_matrix
+from ezrassor_autonomy.msg import CosmicGpsFix
+
+from .camera import Camera
+from .sky import to_time
+from .solver import SolverConfig, solve
+
+# a sky camera looking straight up, image top toward the rover's front: optical x = base +y, y = base -x, z = +z
+_BASE_FROM_OPTICAL_UP = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+
+
+def up_in_camera(imu, R_base_cam):
+    """Local vertical (up) in the camera frame from an Imu dict (ros_convert.imu_to_numpy): from the orientation
+    (world z up) if present, else from the accelerometer (specific force at rest points up).  None if neither."""
+    q = imu.get("orientation")
+    if q is not None:
+        up_base = rotation_matrix(q).T @ np.array([0.0, 0.0, 1.0])
+    else:
+        a = np.asarray(imu["linear_acceleration"], dtype=float)
+        n = np.linalg.norm(a)
+        if not np.isfinite(n) or n < 1.0:
+            return None
+        up_base = a / n
+    return R_base_cam.T @ up_base
+
+
+class CosmicGpsNode:
+    def __init__(self):
+        p = lambda k, d: rospy.get_param("~" + k, d)  # noqa: E731
+        self.body = p("body", "moon")
+        self.fov_deg = float(p("fov_deg", 20.0))
+        self.fov_blind = bool(p("fov_blind", False))
+        self.use_imu = bool(p("use_imu", True))
+        self.imu_max_age = float(p("imu_max_age_s", 1.0))
+        self.min_period = float(p("min_period_s", 1.0))
+        self.frame_id = p("frame_id", "base_link")
+        epoch = p("sim_epoch_utc", "")
+        self.epoch_offset = to_time(epoch).unix if epoch else 0.0
+        rpy = [math.radians(v) for v in p("camera_rpy_in_base_deg", [0.0, 0.0, 0.0])]
+        self.R_base_cam = rotation_matrix(quat_from_rpy(*rpy)) @ _BASE_FROM_OPTICAL_UP
+        self.cfg = SolverConfig.from_dict(dict(p("solver", {})))
+        self.lock = threading.Lock()
+        self.cam_info = None
+        self.imu = None
+        self.last_solve = None
+        self.fix_pub = rospy.Publisher(p("fix_topic", "cosmic_gps/fix"), CosmicGpsFix, queue_size=2)
+        self.nav_pub = rospy.Publisher(p("navsat_topic", "cosmic_gps/navsat"), NavSatFix, queue_size=2)
+        rospy.Subscriber(p("camera_info_topic", "sky_camera/camera_info"), CameraInfo, self._on_info, queue_size=1)
+        if self.use_imu:
+            rospy.Subscriber(p("imu_topic", "imu/data"), Imu, self._on_imu, queue_size=5)
+        rospy.Subscriber(p("image_topic", "sky_camera/image_raw"), Image, self._on_image, queue_size=1,
+                         buff_size=2 ** 24)
+
+    def _on_info(self, msg):
+        try:
+            K, w, h = ros_convert.camera_info_to_K(msg)
+        except ros_convert.ConversionError as exc:
+            rospy.logwarn_throttle(10.0, f"cosmic_gps: ignoring camera_info: {exc}")
+            return
+        D = list(msg.D) + [0.0, 0.0]
+        with self.lock:
+            self.cam_info = Camera(w, h, K[0, 0], K[1, 1], K[0, 2], K[1, 2], float(D[0]), float(D[1]))
+
+    def _on_imu(self, msg):
+        imu = ros_convert.imu_to_numpy(msg)
+        with self.lock:
+            self.imu = (msg.header.stamp.to_sec(), imu)
+
+    def _camera(self, w, h):
+        with self.lock:
+            cam = self.cam_info
+        if cam is not None and (cam.width, cam.height) == (w, h):
+            return cam
+        if cam is not None:
+            rospy.logwarn_throttle(10.0, f"cosmic_gps: camera_info is {cam.width}x{cam.height}, image {w}x{h}: "
+                                         "using fov_deg")
+        return Camera.from_fov(w, h, self.fov_deg)
+
+    def _up(self, stamp):
+        if not self.use_imu:
+            return None, ""
+        with self.lock:
+            imu = self.imu
+        if imu is None:
+            return None, "no IMU yet: vertical assumed along the optical axis"
+        if abs(imu[0] - stamp) > self.imu_max_age:
+            return None, f"IMU {abs(imu[0] - stamp):.1f} s from the image: vertical assumed along the optical axis"
+        up = up_in_camera(imu[1], self.R_base_cam)
+        return up, "" if up is not None else "IMU has no attitude"
+
+    def _on_image(self, msg):
+        stamp = msg.header.stamp.to_sec()
+        if self.last_solve is not None and 0.0 <= stamp - self.last_solve < self.min_period:
+            return
+        self.last_solve = stamp
+        out = CosmicGpsFix()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = self.frame_id
+        out.body = self.body
+        try:
+            img = ros_convert.image_to_numpy(msg)
+            up, note = self._up(stamp)
+            if note:
+                rospy.logwarn_throttle(10.0, f"cosmic_gps: {note}")
+            cam = self._camera(img.shape[1], img.shape[0])
+            fix = solve(img, stamp + self.epoch_offset, cam, self.body, up_cam=up, config=self.cfg,
+                        fov_blind=self.fov_blind)
+        except Exception as exc:   # bad message or solver failure: report, never crash the node
+            rospy.logwarn_throttle(5.0, f"cosmic_gps: cannot solve image: {exc}")
+            out.valid = False
+            out.message = str(exc)
+            self.fix_pub.publish(out)
+            return
+        out.valid = fix.valid
+        out.message = fix.message
+        out.detected_stars = fix.detected
+        out.matched_stars = fix.matched
+        out.tilt_deg = fix.tilt_deg
+        if fix.valid:
+            out.latitude_deg, out.longitude_deg = fix.lat_deg, fix.lon_deg
+            out.position_covariance = [float(v) for v in fix.cov_ne_m2.reshape(4)]
+            out.residual_arcsec = fix.residual_arcsec
+        else:
+            rospy.logwarn_throttle(10.0, f"cosmic_gps: no fix: {fix.message}")
+        self.fix_pub.publish(out)
+        if fix.valid:
+            nav = NavSatFix()
+            nav.header = out.header
+            nav.status.status = NavSatStatus.STATUS_FIX
+            nav.latitude, nav.longitude, nav.altitude = fix.lat_deg, fix.lon_deg, float("nan")
+            c = fix.cov_ne_m2   # (north, east) -> ENU
+            nav.position_covariance = [c[1, 1], c[1, 0], 0.0, c[0, 1], c[0, 0], 0.0, 0.0, 0.0, 1e12]
+            nav.position_covariance_type = NavSatFix.COVARIANCE_TYPE_APPROXIMATED
+            self.nav_pub.publish(nav)
+
+
+def main():
+    rospy.init_node("cosmic_gps")
+    CosmicGpsNode()
+    rospy.spin()
