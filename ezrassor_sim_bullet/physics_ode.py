@@ -50,6 +50,9 @@ ROVER_HANDLE = 1000000
 # These are ODE 0.16's values (include/ode/common.h, contact.h); tests/sim_ode checks them by behaviour.
 P_LO_STOP, P_HI_STOP, P_VEL, P_FMAX = 0, 1, 2, 5
 C_MU2, C_FDIR1, C_SOFT_ERP, C_SOFT_CFM, C_SLIP1, C_SLIP2 = 0x001, 0x002, 0x008, 0x010, 0x100, 0x200
+# Friction pyramid in both tangent directions (Coulomb mu x normal force, as Gazebo sets); without it ODE reads
+# mu as a constant force limit in newtons.
+C_APPROX1 = 0x1000 | 0x2000
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -546,12 +549,12 @@ class OdeBackend(PhysicsBackend):
             w = self.cfg["wheel"]
             mu, mu2 = min(float(w["mu"]), mu_other), min(float(w["mu2"]), mu_other)
             erp, cfm = self._wheel_soft
-            mode = C_MU2 | C_SLIP1 | C_SLIP2 | C_SOFT_ERP | C_SOFT_CFM
+            mode = C_MU2 | C_SLIP1 | C_SLIP2 | C_SOFT_ERP | C_SOFT_CFM | C_APPROX1
             axle = np.asarray(self._wheel_joints[wheel].getAxis())
         else:
             mu = mu2 = min(float(self.cfg["body"]["mu"]), mu_other)
             erp, cfm = self._body_soft
-            mode = C_SOFT_ERP | C_SOFT_CFM
+            mode = C_SOFT_ERP | C_SOFT_CFM | C_APPROX1
         for c in contacts[:self._max_contacts]:
             pos, normal, depth, _, _ = c.getContactGeomParams()
             m = mode

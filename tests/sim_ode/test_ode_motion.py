@@ -1,0 +1,167 @@
+"""ODE backend (issue 7): the PyBullet motion checks of tests/sim/test_sim_motion.py, run on ODE.
+
+Same commands and ground truth; tolerances stated per test (ODE's own contact model and Gazebo's wheel
+parameters from config/physics_ode.yaml).
+"""
+import math
+
+import numpy as np
+import pytest
+
+from ezrassor_sim_bullet.physics_ode import make_ode_simulation
+from ezrassor_sim_bullet.terrain_gen import make_world
+from ezrassor_sim_bullet.world import SimConfig
+
+pytestmark = pytest.mark.sim
+
+
+def drive(sim, v, w, seconds, period=0.1):
+    """cmd_vel at 10 Hz like a planner."""
+    for _ in range(int(round(seconds / period))):
+        sim.set_cmd_vel(v, w)
+        sim.step(period)
+
+
+def ode_sim(spec, **cfg):
+    return make_ode_simulation(spec, SimConfig(renderer="tiny", **cfg), render=False)
+
+
+@pytest.fixture(scope="module")
+def flat():
+    return make_world("flat", seed=0, texture=False)
+
+
+def test_rest_pose_and_imu(flat):
+    """Wheels on the ground: base_link 0.18 m up (within 5 mm), IMU specific force +1.62 on z (within 0.03)."""
+    with ode_sim(flat) as sim:
+        sim.step(1.0)
+        gt = sim.ground_truth()
+        assert gt.position[2] == pytest.approx(0.18, abs=0.005)
+        assert np.all(np.abs(gt.position[:2]) < 0.005)
+        n = sim.backend.wheel_normal_forces()
+        # 55.4 kg at 1.62 m/s^2 spread over the four wheels
+        assert sum(n) == pytest.approx(55.4 * 1.62, rel=0.05) and min(n) > 0.15 * sum(n)
+        acc = []
+        for _ in range(50):
+            sim.step(0.02)
+            acc.append(sim.read_imu().linear_acceleration)
+        mean = np.mean(acc, axis=0)
+        assert mean[2] == pytest.approx(1.62, abs=0.03)
+        assert np.all(np.abs(mean[:2]) < 0.03)
+
+
+def test_straight_drive_matches_command(flat):
+    """0.3 m/s for 8 s then stop: distance 2.40 m within 5 %, lateral < 2 cm, heading < 1 deg."""
+    with ode_sim(flat) as sim:
+        sim.step(0.5)
+        g0, o0 = sim.ground_truth(), sim.read_wheel_odometry()
+        drive(sim, 0.3, 0.0, 8.0)
+        v_end = sim.ground_truth().linear_velocity[0]
+        drive(sim, 0.0, 0.0, 1.0)
+        g1, o1 = sim.ground_truth(), sim.read_wheel_odometry()
+    d = g1.position - g0.position
+    print(f"ODE straight: {d[0]:.3f} m of 2.400, lateral {d[1] * 1000:.1f} mm, "
+          f"heading {math.degrees(g1.yaw - g0.yaw):.2f} deg, v_end {v_end:.3f}, odometry {o1.distance - o0.distance:.3f}")
+    assert v_end == pytest.approx(0.3, rel=0.05)
+    assert d[0] == pytest.approx(0.3 * 8.0, rel=0.05)
+    assert abs(d[1]) < 0.02 and abs(g1.yaw - g0.yaw) < math.radians(1.0)
+    assert (o1.distance - o0.distance) == pytest.approx(d[0], rel=0.05)
+
+
+def test_turn_in_place_matches_command(flat):
+    """0.5 rad/s in place (gyro-aided skid steering): yaw rate within 5 %, centre drift < 5 cm."""
+    with ode_sim(flat) as sim:
+        sim.step(0.5)
+        g0 = sim.ground_truth()
+        yaws = []
+        for _ in range(70):
+            sim.set_cmd_vel(0.0, 0.5)
+            sim.step(0.1)
+            yaws.append(sim.ground_truth().yaw)
+        odom_w = sim.read_wheel_odometry().w
+        g1 = sim.ground_truth()
+    y = np.unwrap(yaws)
+    rate = (y[-1] - y[9]) / 6.0
+    drift = np.hypot(*(g1.position[:2] - g0.position[:2]))
+    print(f"ODE turn: {rate:.3f} rad/s of 0.5, drift {drift * 1000:.1f} mm, wheel odometry yaw rate {odom_w:.3f}")
+    assert rate == pytest.approx(0.5, rel=0.05)
+    assert drift < 0.05
+    assert odom_w > 0.5          # skid steering: the wheels turn faster than the body yaws
+
+
+def test_open_loop_turn_efficiency(flat):
+    """Without the yaw-rate loop the skid turn delivers only part of the kinematic rate: report it (between
+    10 % and 100 %, turning the commanded way)."""
+    with ode_sim(flat, yaw_rate_kp=0.0, yaw_rate_ki=0.0) as sim:
+        sim.step(0.5)
+        yaws = []
+        for _ in range(40):
+            sim.set_cmd_vel(0.0, 0.5)
+            sim.step(0.1)
+            yaws.append(sim.ground_truth().yaw)
+    y = np.unwrap(yaws)
+    rate = (y[-1] - y[9]) / 3.0
+    print(f"ODE open-loop turn: {rate:.3f} rad/s of 0.5 kinematic ({100 * rate / 0.5:.0f} %)")
+    assert 0.05 < rate < 0.5
+
+
+def test_slope_slip_measured():
+    """Uphill 15 deg at 0.3 m/s: climbs along the slope (height gain = distance sin 15 deg within 3 %); wheel
+    odometry over-states the distance by 3-25 %; on the flat by less than half that."""
+    spec = make_world("slope", seed=0, slope_deg=15.0, texture=False)
+    with ode_sim(spec) as sim:
+        sim.step(1.0)
+        g0, o0 = sim.ground_truth(), sim.read_wheel_odometry()
+        drive(sim, 0.3, 0.0, 10.0)
+        g1, o1 = sim.ground_truth(), sim.read_wheel_odometry()
+        slip = sim.wheel_slip()
+    along = np.linalg.norm(g1.position - g0.position)
+    over = (o1.distance - o0.distance) / along - 1.0
+    print(f"ODE 15 deg uphill: true {along:.3f} m, odometry {o1.distance - o0.distance:.3f} m, "
+          f"over-estimate {100 * over:.1f} %, model slip {np.round(slip, 3)}")
+    assert g1.position[2] - g0.position[2] == pytest.approx(along * math.sin(math.radians(15)), rel=0.03)
+    assert 0.03 < over < 0.25
+    assert np.all(slip > 0.02)
+    with ode_sim(make_world("flat", seed=0, texture=False)) as sim:
+        sim.step(0.5)
+        g0, o0 = sim.ground_truth(), sim.read_wheel_odometry()
+        drive(sim, 0.3, 0.0, 10.0)
+        g1, o1 = sim.ground_truth(), sim.read_wheel_odometry()
+    flat_over = (o1.distance - o0.distance) / np.linalg.norm(g1.position - g0.position) - 1.0
+    assert flat_over < over / 2
+
+
+def test_arm_and_drum_instructions(flat):
+    """Arms servo (lower 0.75 rad in 1 s, within 0.06), the other holds; drum spins at 5 rad/s (5 %)."""
+    with ode_sim(flat) as sim:
+        sim.step(1.0)
+        js = sim.joint_states()
+        idx = {n: k for k, n in enumerate(js.names)}
+        assert js.positions[idx["arm_front_hinge"]] == pytest.approx(sim.cfg.arm_start, abs=0.03)
+        sim.set_arm_instructions(front=-1.0)
+        sim.set_drum_instructions(back=1.0)
+        sim.step(1.0)
+        sim.set_arm_instructions(front=0.0)
+        sim.step(0.5)
+        js = sim.joint_states()
+        assert js.positions[idx["arm_front_hinge"]] == pytest.approx(sim.cfg.arm_start - 0.75, abs=0.06)
+        assert js.positions[idx["arm_back_hinge"]] == pytest.approx(sim.cfg.arm_start, abs=0.03)
+        assert js.velocities[idx["drum_back_hinge"]] == pytest.approx(5.0, rel=0.05)
+
+
+def test_contacts_with_obstacles_reported():
+    """Driving at the box: no contact at first, then a contact with obstacle 0 before passing its face."""
+    spec = make_world("box_hole", seed=0, texture=False)
+    box = spec.obstacles_of("box")[0]
+    with ode_sim(spec) as sim:
+        sim.set_pose(box.x - 1.5, box.y, 0.0)
+        sim.step(0.3)
+        assert sim.body_contacts_with_obstacles() == []
+        hit = []
+        for _ in range(40):
+            drive(sim, 0.3, 0.0, 0.2)
+            hit = sim.body_contacts_with_obstacles()
+            if hit:
+                break
+        assert hit and hit[0]["obstacle"] == 0 and hit[0]["normal_force"] >= 0.0
+        assert sim.ground_truth().position[0] < box.x - box.size[0] / 2
