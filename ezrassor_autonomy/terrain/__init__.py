@@ -1,0 +1,1 @@
+"""Terrain data shared by the simulator and Park Ranger: DEM files <-> arrays (dem.py)."""
