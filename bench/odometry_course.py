@@ -19,11 +19,12 @@ from ezrassor_autonomy.odometry import visual_odometry as V
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
-# wheel odometry twist covariance (vx, vy, vz, wx, wy, wz): what the simulator bridge cannot know, so the
-# replay states it: 0.1 m/s forward (slip on regolith is a bias of several %, not white noise, so the wheel
-# speed must not be trusted as if it were: with 0.05 m/s the fused drift doubles), non-holonomic vy = vz = 0
-# (1 cm/s), skid-steer yaw rate 0.1 rad/s
-WHEEL_TWIST_VAR = np.diag([0.1 ** 2, 0.01 ** 2, 0.01 ** 2, 1e3, 1e3, 0.1 ** 2])
+# wheel odometry twist covariance (vx, vy, vz, wx, wy, wz): the simulator's reading has none, so the replay
+# states what a wheel odometry publisher should: 0.2 m/s on forward speed, because slip on regolith is a bias
+# (measured on course50: wheels over-report distance by 4 % straight, 20 % in skid-steer turns), not white
+# noise; with 0.1 m/s it pulls the fused estimate to 1.2 % drift, with 0.2 m/s 0.15 %. Non-holonomic
+# vy = vz = 0 (1 cm/s); skid-steer yaw rate 0.1 rad/s.
+WHEEL_TWIST_VAR = np.diag([0.2 ** 2, 0.01 ** 2, 0.01 ** 2, 1e3, 1e3, 0.1 ** 2])
 
 COMBOS = {
     "wheel": ("odom0",),
