@@ -161,8 +161,11 @@ class _TurnStep(_Step):
             return Command(), False, "odometry heading went stale during the turn"
         self.turned += wrap_angle(yaw[0] - self.last_yaw) * self.sign
         self.last_yaw = yaw[0]
-        if self.turned >= self.target - cfg.turn_tolerance:
+        remaining = self.target - self.turned
+        if remaining <= cfg.turn_tolerance:
             return Command(), True, None
+        # slow down over the last ~17 degrees so the body does not overshoot
+        turn.angular *= min(1.0, max(0.3, remaining / 0.3))
         return turn, False, None
 
     def timeout_message(self, inp):
