@@ -3,7 +3,8 @@
 joystick:
   dev: /dev/input/js0        # Linux joystick device (kernel js_event stream); a FIFO or file works for tests
   deadzone: 0.05             # fraction of full stick travel read as 0 (rest of the range rescaled, like ROS joy)
-  autorepeat_rate: 20.0      # Hz: re-publish the unchanged Joy state this often (0 = only on change)
+  autorepeat_rate: 20.0      # Hz: re-publish the unchanged Joy state this often (0 = only on change; keep it
+                             #   above 1 / cmd_switch timeout, or a stick held still trips the deadman)
   poll_rate: 100.0           # Hz: how often the device is read (non-blocking)
   retry_period: 1.0          # s between attempts to (re-)open a missing or unplugged device
   frame_id: joy              # header.frame_id of the published Joy
