@@ -333,7 +333,7 @@ class OdeBackend(PhysicsBackend):
         self.obstacle_handles = []
         self.rover = None
         self._contacts = []        # after a step: (joint, rover geom info, other handle, normal, position)
-        self._normal = np.zeros(4)
+        self._normal = [0.0] * 4
         self.renderer = renderer
         do_render = c["render"] if render is None else render
         self._render = None
@@ -504,16 +504,19 @@ class OdeBackend(PhysicsBackend):
                 t = self._servo.get(n, (None, 1.0, 0.0))
                 self._servo[n] = (float(angles[n]), t[1], t[2])
         self._release_contacts()
-        self._normal = np.zeros(4)
+        self._normal = [0.0] * 4
 
     def set_wheel_velocities(self, targets, max_torque):
-        t = np.asarray(targets, dtype=float)
-        if t.shape != (4,) or not np.all(np.isfinite(t)):
-            raise ValueError(f"wheel targets must be 4 finite rad/s, got {targets}")
-        ode = self.ode
-        for j, v in zip(self._wheel_joints, t):
-            j.setParam(P_VEL, float(v))
-            j.setParam(P_FMAX, float(max_torque))
+        # every physics step: plain floats (small-array numpy costs more than the call itself)
+        if len(targets) != 4:
+            raise ValueError(f"wheel targets must be 4 rad/s values, got {targets}")
+        fmax = float(max_torque)
+        for j, v in zip(self._wheel_joints, targets):
+            v = float(v)
+            if v != v or v in (math.inf, -math.inf):
+                raise ValueError(f"wheel targets must be finite, got {targets}")
+            j.setParam(P_VEL, v)
+            j.setParam(P_FMAX, fmax)
 
     def set_joint_positions(self, names, targets, max_velocity, max_force):
         for n, t in zip(names, targets):
@@ -550,7 +553,7 @@ class OdeBackend(PhysicsBackend):
             mu, mu2 = min(float(w["mu"]), mu_other), min(float(w["mu2"]), mu_other)
             erp, cfm = self._wheel_soft
             mode = C_MU2 | C_SLIP1 | C_SLIP2 | C_SOFT_ERP | C_SOFT_CFM | C_APPROX1
-            axle = np.asarray(self._wheel_joints[wheel].getAxis())
+            ax, ay, az = self._wheel_joints[wheel].getAxis()
         else:
             mu = mu2 = min(float(self.cfg["body"]["mu"]), mu_other)
             erp, cfm = self._body_soft
@@ -563,10 +566,11 @@ class OdeBackend(PhysicsBackend):
                 c.setSlip1(float(self.cfg["wheel"]["slip1"]))
                 c.setSlip2(float(self.cfg["wheel"]["slip2"]))
                 if self.cfg["wheel"]["fdir1"] == "rolling":
-                    f = np.cross(axle, normal)
-                    nf = float(np.linalg.norm(f))
-                    if nf > 1e-6:        # wheel not lying on its side: friction dir 1 = rolling direction
-                        c.setFDir1(tuple(f / nf))
+                    nx, ny, nz = normal          # fdir1 = axle x normal: the rolling direction
+                    fx, fy, fz = ay * nz - az * ny, az * nx - ax * nz, ax * ny - ay * nx
+                    nf = math.sqrt(fx * fx + fy * fy + fz * fz)
+                    if nf > 1e-6:        # (a wheel lying on its side keeps ODE's own directions)
+                        c.setFDir1((fx / nf, fy / nf, fz / nf))
                         m |= C_FDIR1
             c.setMode(m)
             c.setMu(mu)
@@ -590,7 +594,7 @@ class OdeBackend(PhysicsBackend):
         gain = float(self.cfg["arm_position_gain"])
         for n, (target, vmax, fmax) in self._servo.items():
             j = self.hinges[n]
-            v = float(np.clip(gain * (target - j.getAngle()), -vmax, vmax))
+            v = min(max(gain * (target - j.getAngle()), -vmax), vmax)
             j.setParam(P_VEL, v)
             j.setParam(P_FMAX, fmax)
 
@@ -602,10 +606,12 @@ class OdeBackend(PhysicsBackend):
             self.world.quickStep(self.time_step)
         else:
             self.world.step(self.time_step)
-        normal = np.zeros(4)
+        normal = [0.0, 0.0, 0.0, 0.0]
         for j, info, _, n, _ in self._contacts:
-            if info["wheel"] >= 0:
-                normal[info["wheel"]] += abs(float(np.dot(j.getFeedback()[0], n)))
+            k = info["wheel"]
+            if k >= 0:
+                f = j.getFeedback()[0]
+                normal[k] += abs(f[0] * n[0] + f[1] * n[1] + f[2] * n[2])
         self._normal = normal
 
     # --- state -------------------------------------------------------------------------------------------
@@ -652,7 +658,7 @@ class OdeBackend(PhysicsBackend):
         return w[0] * R[2] + w[1] * R[5] + w[2] * R[8]
 
     def wheel_normal_forces(self):
-        return self._normal.tolist()
+        return list(self._normal)
 
     def obstacle_contacts(self):
         out = []
