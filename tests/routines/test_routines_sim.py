@@ -17,7 +17,8 @@ def run(sim, machine, seconds, odom_yaw=True):
     for _ in range(int(round(seconds / DT))):
         js = sim.joint_states()
         names = names or {n: i for i, n in enumerate(js.names)}
-        arms = (float(js.positions[names["arm_front_hinge"]]), float(js.positions[names["arm_back_hinge"]]), sim.time)
+        arms = (float(js.positions[names["arm_front_hinge"]]), float(js.positions[names["arm_back_hinge"]]),
+                sim.time)
         # heading as the EKF's odometry/filtered would give it: from the IMU orientation (wheel-odometry yaw
         # over-reports skid-steer turns badly: ~pi when the body turned ~1.7 rad)
         yaw = (yaw_from_quat(sim.read_imu().orientation), sim.time) if odom_yaw else None
