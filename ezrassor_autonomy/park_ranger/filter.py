@@ -85,6 +85,15 @@ class Estimate:
     def std_m(self):
         return float(math.sqrt(max(np.linalg.eigvalsh(self.cov).max(), 0.0)))
 
+    def reported_cov(self, ambiguous_variance_m2=1e4):
+        """Covariance to publish: the weighted covariance, raised to at least ambiguous_variance_m2 in every
+        direction when the fix is ambiguous (so a consumer's gate rejects it instead of trusting a wrong mode)."""
+        cov = np.array(self.cov, dtype=float)
+        if self.ambiguous:
+            lo = float(np.linalg.eigvalsh(cov).min())
+            cov = cov + np.eye(2) * max(ambiguous_variance_m2 - lo, 0.0)
+        return cov
+
 
 def residual_resample(weights, rng):
     """Indices of N particles by residual resampling of L1-normalised `weights` (N,): floor(N w) copies of each,

@@ -127,7 +127,7 @@ class DemMatcher:
     of heights[0, 0]. Rotated canvases are cached per heading (rounded to `heading_quantum_deg`).
     """
 
-    def __init__(self, heights, cell_m, origin_xy, grid, heading_quantum_deg=0.25, cache_size=16):
+    def __init__(self, heights, cell_m, origin_xy, grid, heading_quantum_deg=0.25, cache_size=6):
         h = np.asarray(heights, dtype=np.float64)
         if h.ndim != 2 or min(h.shape) < 2:
             raise ValueError(f"DEM must be a 2-D array of at least 2x2, got shape {h.shape}")

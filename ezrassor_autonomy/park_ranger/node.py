@@ -189,10 +189,7 @@ class ParkRangerNode:
         out.pose.pose = rc.numpy_to_pose([est.x, est.y, 0.0],
                                          quat_from_rpy(0.0, 0.0, yaw + self.cfg.map_yaw_offset_rad))
         c = np.diag([0.0, 0.0, 1e6, 1e6, 1e6, 1e6])
-        cov = np.array(est.cov, dtype=float)
-        if est.ambiguous:
-            cov = cov + np.eye(2) * max(self.ambiguous_var - float(np.min(np.linalg.eigvalsh(cov))), 0.0)
-        c[:2, :2] = cov
+        c[:2, :2] = est.reported_cov(self.ambiguous_var)
         out.pose.covariance = c.ravel().tolist()
         return out
 

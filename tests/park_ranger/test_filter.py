@@ -22,6 +22,7 @@ def test_converges_to_the_true_cell_from_a_uniform_prior(kind, seed):
     ests, truth = run_trial(pr, h, c, o, np.random.default_rng(seed), steps=10, odom_noise_frac=0.02)
     assert _final_error(ests, truth) <= 2 * c
     assert not ests[-1].ambiguous and ests[-1].std_m < 2 * c
+    assert np.allclose(ests[-1].reported_cov(), ests[-1].cov)      # a confident fix is published as is
     assert ests[0].ambiguous or ests[0].std_m > 1.0 or _final_error(ests[:1], truth[:1]) <= 2 * c
 
 
@@ -51,6 +52,7 @@ def test_flat_featureless_dem_reports_ambiguity(kind):
     for e in ests:
         assert e.ambiguous
         assert e.std_m > 10.0                              # a covariance that says "don't trust me"
+        assert np.linalg.eigvalsh(e.reported_cov(1e4)).min() >= 1e4 - 1e-6   # what the node publishes
 
 
 def test_resampling_keeps_the_heavy_particles_not_the_first_rows():
@@ -126,3 +128,36 @@ def test_weights_grid_sums_to_one_and_marks_the_estimate():
     assert g.shape == h.shape and g.sum() == pytest.approx(1.0)
     j, i = np.unravel_index(np.argmax(g), g.shape)
     assert math.hypot(o[0] + i * c - 3.0, o[1] + j * c - 4.0) <= 2 * c
+
+
+@pytest.mark.parametrize("kind", ["zncc", "residual"])
+def test_two_identical_places_report_ambiguity_not_a_confident_wrong_fix(kind):
+    """A DEM made of two copies of the same 64 m tile: every view matches in both copies, so the weight splits
+    between two modes 64 m apart. The filter must flag it instead of picking one."""
+    h0, c, _ = lunar_dem(41, 129, 1.0)
+    tile = h0[:, :64]
+    h = np.concatenate([tile, tile, tile[:, :1]], axis=1)        # 129 x 129, period 64 cells
+    o = (-64.0, -64.0)
+    pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind, seed=0))
+    rng = np.random.default_rng(0)
+    x, y = -32.0, -10.0                                            # centre of the left copy, heading north
+    for k in range(6):
+        local, mask = synthetic_view(h, c, o, pr.grid, x, y + 1.5 * k, math.pi / 2, rng)
+        e = pr.update((0.0, 1.5 * k), math.pi / 2, local, mask)
+    g = pr.weights_grid()
+    left, right = g[:, :64].sum(), g[:, 64:].sum()
+    assert min(left, right) > 0.1                                  # both copies keep weight
+    assert e.ambiguous and e.std_m > 10.0
+    assert np.linalg.eigvalsh(e.reported_cov(1e4)).min() >= 1e4 - 1e-6
+
+
+def test_heading_offsets_recover_a_large_heading_error():
+    """The multi-heading option (best of several headings around the odometry heading, one DEM rotation per
+    heading) works with an 8 deg heading error. (In these trials the single heading also converges, so the
+    default stays [0]: the option costs one likelihood pass per heading.)"""
+    h, c, o = lunar_dem(51, 129, 1.0)
+    cfg = ParkRangerConfig(likelihood="zncc", seed=0, heading_offsets_deg=(-8.0, -4.0, 0.0, 4.0, 8.0))
+    pr = ParkRanger(h, c, o, cfg)
+    ests, truth = run_trial(pr, h, c, o, np.random.default_rng(51), steps=10, odom_noise_frac=0.03,
+                            heading_err_deg=8.0)
+    assert _final_error(ests, truth) <= 2 * c
