@@ -17,8 +17,7 @@ def run(sim, machine, seconds, odom_yaw=True):
     for _ in range(int(round(seconds / DT))):
         js = sim.joint_states()
         names = names or {n: i for i, n in enumerate(js.names)}
-        arms = (float(js.positions[names["arm_front_hinge"]]), float(js.positions[names["arm_back_hinge"]]),
-                sim.time)
+        arms = (float(js.positions[names["arm_front_hinge"]]), float(js.positions[names["arm_back_hinge"]]), sim.time)
         # heading as the EKF's odometry/filtered would give it: from the IMU orientation (wheel-odometry yaw
         # over-reports skid-steer turns badly: ~pi when the body turned ~1.7 rad)
         yaw = (yaw_from_quat(sim.read_imu().orientation), sim.time) if odom_yaw else None
@@ -42,7 +41,8 @@ def sim():
     from ezrassor_sim_bullet.terrain_gen import make_world
     from ezrassor_sim_bullet.world import SimConfig, Simulation
 
-    s = Simulation(make_world("flat", seed=0, size_m=10.0, texture=False), SimConfig(camera_width=64, camera_height=48, renderer="tiny"))
+    s = Simulation(make_world("flat", seed=0, size_m=10.0, texture=False),
+                   SimConfig(camera_width=64, camera_height=48, renderer="tiny"))
     yield s
     s.close()
 
