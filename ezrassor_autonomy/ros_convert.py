@@ -307,3 +307,25 @@ def make_transform(parent, child, translation, quat, stamp=None):
 
 def is_finite_number(*values):
     return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
+
+
+def make_joint_state(names, positions, velocities=None, efforts=None, stamp=None):
+    """sensor_msgs/JointState from names and arrays (rad, rad/s, N*m)."""
+    from sensor_msgs.msg import JointState
+    msg = JointState()
+    if stamp is not None:
+        msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = np.asarray(positions, dtype=float).tolist()
+    if velocities is not None:
+        msg.velocity = np.asarray(velocities, dtype=float).tolist()
+    if efforts is not None:
+        msg.effort = np.asarray(efforts, dtype=float).tolist()
+    return msg
+
+
+def twist_to_numpy(msg):
+    """geometry_msgs/Twist -> (linear (3,), angular (3,)); raises ConversionError on NaN/inf."""
+    lin = _finite_or_raise([msg.linear.x, msg.linear.y, msg.linear.z], "twist linear")
+    ang = _finite_or_raise([msg.angular.x, msg.angular.y, msg.angular.z], "twist angular")
+    return lin, ang
