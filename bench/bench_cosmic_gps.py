@@ -65,7 +65,8 @@ def peer_solve(t3, img, cam, up_cam, fov_hint, frame):
     uv, _ = cam.project(up_cam[None])
     pil = Image.fromarray(img.astype(np.float32))
     t0 = time.perf_counter()
-    kw = dict(target_pixel=np.array([[uv[0, 1], uv[0, 0]]]))
+    # cedar-solve measures pixels from the top-left image corner (pixel centres at +0.5); ours are centred
+    kw = dict(target_pixel=np.array([[uv[0, 1] + 0.5, uv[0, 0] + 0.5]]))
     if fov_hint is not None:
         kw.update(fov_estimate=fov_hint, fov_max_error=1.0)
     try:

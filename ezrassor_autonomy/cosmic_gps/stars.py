@@ -55,7 +55,7 @@ def detect_stars(image, psf_sigma_px=1.2, k_sigma=5.0, mode="local", max_stars=8
     sm = cv2.GaussianBlur(res, (0, 0), psf_sigma_px)
     sigma_sm = _robust_sigma(sm)
     mask = (sm > k_sigma * sigma_sm).astype(np.uint8)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
+    n, labels = cv2.connectedComponents(mask, connectivity=8, ltype=cv2.CV_32S)   # (WithStats is 5x slower)
     empty = DetectedStars(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0, int), sigma, 0)
     if n <= 1:
         return empty
@@ -67,13 +67,14 @@ def detect_stars(image, psf_sigma_px=1.2, k_sigma=5.0, mode="local", max_stars=8
     W = np.bincount(lab, wts, n)
     Wx = np.bincount(lab, wts * xs, n)
     Wy = np.bincount(lab, wts * ys, n)
+    A = np.bincount(lab, minlength=n)
     ok = W > 0
     ok[0] = False
-    ids = np.flatnonzero(ok & (stats[:, cv2.CC_STAT_AREA] >= min_area))
+    ids = np.flatnonzero(ok & (A >= min_area))
     if len(ids) == 0:
         return empty
     x0, y0 = Wx[ids] / W[ids], Wy[ids] / W[ids]
-    flux, area = W[ids], stats[ids, cv2.CC_STAT_AREA]
+    flux, area = W[ids], A[ids]
     # peak pixel and 3x3 sum around it (hot pixel test), vectorised by fancy indexing
     cx = np.clip(np.round(x0).astype(int), 1, w - 2)
     cy = np.clip(np.round(y0).astype(int), 1, h - 2)
