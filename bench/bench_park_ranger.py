@@ -1,9 +1,10 @@
 """Benchmark park_ranger: localisation success on procedural lunar DEMs and the speed of one likelihood pass.
 
-Trials: a random start anywhere on the DEM (uniform prior over all cells), 10 updates ~2 m apart with 5 %
+Synthetic trials: a random start anywhere on the DEM (uniform prior over all cells), 10 updates ~2 m apart with 5 %
 odometry noise and a 2 deg heading error, synthetic local DEMs from the true pose (DEM heights + 3 cm noise,
 random points in the camera wedge 0.5-10 m ahead, 74 deg HFOV). Success = estimate within 2 m of the truth
-after the 10th update. Baseline: a per-particle Python loop like the original (gather each particle's patch,
+after the 10th update. Simulator trials: the same on PyBullet depth frames (320x240) of a moon world with
+its boulders (bodies, not in the DEM). Baseline: a per-particle Python loop like the original (gather each particle's patch,
 two np.histogram calls, cv2.compareHist), timed on a subset of particles and scaled to the full DEM.
 """
 import math
@@ -107,8 +108,57 @@ def local_dem_ms():
     return median_ms(lambda: ld.depth_to_local_dem(depth, K, T, grid), repeats=10), n_valid
 
 
+def sim_trials(n_trials, seed=5):
+    """Trials on simulator depth frames (PyBullet render_rgbd, 320x240) of a 64 m moon world at 0.5 m cells
+    (129 x 129); the same rendered views are scored by every likelihood."""
+    from ezrassor_sim_bullet.terrain_gen import make_world
+    from ezrassor_sim_bullet.world import Simulation, SimConfig
+    from ezrassor_autonomy.geometry import rpy_from_quat
+    from prhelpers import trajectory
+    spec = make_world("moon", seed=seed, size_m=64.0, cell_m=0.5)
+    h, c, o = spec.heights.astype(float), spec.cell_m, spec.origin_xy
+    out = {k: [0, 0] for k in LIKELIHOODS}
+    yaw_err = math.radians(2.0)
+    grid = ld.make_local_grid(c, 0.5, 10.4, 74.0)
+    with Simulation(spec, SimConfig(camera_width=320, camera_height=240, renderer="egl")) as sim:
+        for t in range(n_trials):
+            rng = np.random.default_rng(500 + t)
+            truth = trajectory(h, c, o, rng, 10, step_m=2.0, margin_m=11.0)
+            views, odom, prev = [], np.zeros(2), None
+            for x, y, yaw in truth:
+                sim.set_pose(x, y, yaw)
+                sim.step(0.1)
+                gt = sim.ground_truth()
+                tyaw = rpy_from_quat(gt.quaternion)[2]
+                f = sim.render_rgbd()
+                T = ld.level_from_world(f.T_world_optical, gt.position, tyaw + yaw_err)
+                local, mask = ld.depth_to_local_dem(f.depth, f.K, T, grid)
+                p = np.array(gt.position[:2])
+                if prev is not None:
+                    d = p - prev
+                    cr, sr = math.cos(yaw_err), math.sin(yaw_err)
+                    d = np.array([cr * d[0] - sr * d[1], sr * d[0] + cr * d[1]])
+                    odom = odom + d * (1 + rng.normal(0, 0.05)) + rng.normal(0, 0.05 * np.hypot(*d), 2)
+                prev = p
+                views.append((odom.copy(), tyaw + yaw_err, local, mask, p))
+            for kind in LIKELIHOODS:
+                pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind, max_range_m=10.4, seed=t))
+                for od, yw, local, mask, p in views:
+                    e = pr.update(od, yw, local, mask)
+                err = math.hypot(e.x - p[0], e.y - p[1])
+                out[kind][0] += err <= 2.0
+                out[kind][1] += (err > 2.0) and not e.ambiguous
+    return {k: (v[0] / n_trials, v[1] / n_trials) for k, v in out.items()}
+
+
 def main():
     fig = {}
+    n_sim = 4 if QUICK else 12
+    for kind, (share, wrong) in sim_trials(n_sim).items():
+        fig[f"sim_{kind}_129_0p5m_share_within_2m"] = round(share, 3)
+        fig[f"sim_{kind}_129_0p5m_confident_wrong_share"] = round(wrong, 3)
+        print(f"simulator frames, {kind}: {share:.0%} within 2 m, {wrong:.0%} confidently wrong ({n_sim} trials)")
+    fig["sim_trials"] = n_sim
     n_small = 6 if QUICK else 20
     n_big = 3 if QUICK else 10
     for kind in LIKELIHOODS:
