@@ -9,7 +9,8 @@ quick_iterations: 50       # iterations of the quick-step solver (Gazebo default
 erp: 0.2                   # global error reduction parameter for joints (Gazebo default 0.2)
 cfm: 1.0e-9                # global constraint force mixing for joints (small = rigid joints)
 contact_surface_layer: 0.001    # m of allowed penetration before contacts push back (Gazebo min_depth)
-contact_max_correcting_vel: 100.0  # m/s cap on penetration-correction speed (Gazebo contact_max_correcting_vel)
+contact_max_correcting_vel: 0.1  # m/s cap on penetration-correction speed (ODE default: none; with kp 1e7 an
+                                 #   uncapped 1 cm overlap at spawn launches the rover at > 1 m/s)
 max_contacts: 8            # contact points kept per colliding geom pair
 heightfield_thickness: 2.0 # m of solid below the lowest terrain sample (stops wheels tunnelling under it)
 sphere_wheels: true        # wheel collision: sphere of the URDF radius (true) or the URDF cylinder (false)
