@@ -176,3 +176,31 @@ def test_fov_blind_mode():
     assert fix.valid, fix.message
     assert abs(fix.fov_deg - 20.0) < 0.02
     assert _err_km(fix, truth) < 0.15
+
+
+def test_radial_distortion_camera():
+    cam = camera.Camera.from_fov(1280, 960, 30.0, k1=-0.08, k2=0.01)
+    t = "2026-10-10T10:10:10"
+    img, truth = simulate.render_sky("moon", 35.0, -120.0, t, cam, rng=np.random.default_rng(8), hot_pixels=3)
+    fix = solver.solve(img, t, cam, "moon", up_cam=truth.up_cam)
+    assert fix.valid and _err_km(fix, truth) < 0.03
+    # ignoring a distortion this strong (pixels off by up to ~30 px at the corners) must not give a wrong fix
+    pinhole = camera.Camera.from_fov(1280, 960, 30.0)
+    bad = solver.solve(img, t, pinhole, "moon", up_cam=truth.up_cam)
+    assert (not bad.valid) or _err_km(bad, truth) < 1.0
+
+
+def test_dark_frame_and_diffusion_in_the_pipeline():
+    """A frame with a strong fixed pattern (amp glow + 300 warm pixels) solves once its dark frame is given."""
+    cam, img, truth = _render(20.0, "earth", -5.0, 100.0, T0, seed=12, hot_pixels=2)
+    rng = np.random.default_rng(12)
+    yy, xx = np.mgrid[0:960, 0:1280]
+    dark = 400.0 * np.exp(-xx / 150.0) + 20.0
+    warm = (rng.integers(0, 960, 300), rng.integers(0, 1280, 300))
+    dark[warm] += rng.uniform(200, 3000, 300)
+    raw = np.clip(img + dark + rng.normal(0, 3, dark.shape), 0, 65535).astype(np.uint16)
+    fix = solver.solve(raw, T0, cam, "earth", up_cam=truth.up_cam, dark=dark)
+    assert fix.valid and _err_km(fix, truth) < 0.1
+    cfg = solver.SolverConfig(diffusion_iterations=3)
+    fix_pm = solver.solve(img, T0, cam, "earth", up_cam=truth.up_cam, config=cfg)
+    assert fix_pm.valid and _err_km(fix_pm, truth) < 0.15
