@@ -7,6 +7,7 @@ min_obstacle_height: 0.10    # m: a steep rise lower than this is a regolith bum
 min_hole_depth: 0.10         # m: depression test, the next return after a gap lies this far below the ground level
 min_hole_gap: 0.25           # m: depression test, smallest gap between consecutive returns (hole length seen)
 hole_reference_window: 1.0   # m: ground level = the lowest cell centroid this far before the gap
+hole_wall_window: 1.5        # m: depression test, returns after the gap must climb back steeply (the far wall) within this
 enable_depression_test: true # find holes shorter than min_hole_diameter at their near rim (the original missed them)
 enable_vanish_test: true     # no-return pixels that should have seen the rover's ground plane within max_obstacle_dist
 vanish_min_pixels: 3         # vanish test: no-return pixels a beam needs (isolated dropouts are ignored)

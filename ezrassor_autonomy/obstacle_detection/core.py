@@ -21,9 +21,12 @@ Pipeline (all numpy, vectorised over the whole image):
 5. Negative obstacles ("hike" scan), only where the near point is within max_obstacle_dist:
    a) the original hike test: gap to the next return larger than min_hole_diameter;
    b) the depression test: a gap of at least min_hole_gap after which the next return lies more than
-      min_hole_depth below the ground level (the lowest centroid within hole_reference_window before the gap).
-      A hole's near rim is where the ground vanishes and the next return is on its far wall, below ground level;
-      a rock's shadow also makes a gap, but the ground behind it is not below the ground in front of it;
+      min_hole_depth below the ground level (the lowest centroid within hole_reference_window before the gap)
+      and the returns then climb back by min_hole_depth steeply (steeper than max_angle; the pit's far wall,
+      possibly after a floor) within hole_wall_window, not gently (the hidden far side of a trough behind a
+      crest on rolling terrain, which is unknown ground rather than a pit). A hole's near rim is where the ground vanishes and the next return
+      is on its far wall, below ground level; a rock's shadow also makes a gap, but the ground behind it is not
+      below the ground in front of it; the hidden far side of a trough behind a crest rises gently;
    c) the vanish test: pixels with no return whose ray, continued to the rover's ground plane, would have hit
       the ground within max_obstacle_dist ("shadow" of missing returns, e.g. a drop-off or a pit too deep to
       return); at least vanish_min_pixels of them per beam.
@@ -46,6 +49,7 @@ class ObstacleConfig:
     min_hole_depth: float = 0.10         # m, depression test: next return this far below ground level
     min_hole_gap: float = 0.25           # m, depression test: smallest gap between returns (hole length seen)
     hole_reference_window: float = 1.0   # m, ground level = lowest cell centroid this far before the gap
+    hole_wall_window: float = 1.5        # m, depression test: the far wall must climb back within this
     enable_depression_test: bool = True  # b) above
     enable_vanish_test: bool = True      # c) above
     vanish_min_pixels: int = 3           # vanish test: no-return pixels per beam needed (ignores dropouts)
@@ -73,7 +77,7 @@ class ObstacleConfig:
         if not 0.0 < self.max_angle < 90.0:
             raise ValueError(f"max_angle must be in (0, 90) deg, got {self.max_angle}")
         for name in ("max_obstacle_dist", "min_hole_diameter", "min_hole_gap", "distance_resolution",
-                     "range_max", "hole_reference_window"):
+                     "range_max", "hole_reference_window", "hole_wall_window"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("min_obstacle_height", "min_hole_depth", "range_min", "camera_height"):
@@ -149,6 +153,19 @@ def remove_yaw(R):
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]) @ R
 
 
+def level_pose(R_world_base, T_base_optical, wheel_radius=0.18):
+    """The levelled frame L at the camera from the rover attitude and the camera mount.
+
+    R_world_base: rover attitude (any yaw; only roll and pitch matter), T_base_optical: 4x4 mount.
+    Returns (T_level_optical 4x4, camera_height above the wheel-contact plane, that plane's normal in L,
+    R_level_base)."""
+    R_level_base = remove_yaw(R_world_base)
+    T = np.eye(4)
+    T[:3, :3] = R_level_base @ np.asarray(T_base_optical, dtype=float)[:3, :3]
+    camera_height = float(T_base_optical[2][3] + wheel_radius)
+    return T, camera_height, R_level_base[:, 2].copy(), R_level_base
+
+
 class ObstacleDetector:
     """Configured once from intrinsics + image size + scan layout; then process(depth, T_level_camera)."""
 
@@ -175,6 +192,7 @@ class ObstacleDetector:
         self._dump = nb * nd
         self._cell_index = np.arange(nd)
         self._tan = math.tan(math.radians(self.config.max_angle))
+        self._wall_cells = int(math.ceil(self.config.hole_wall_window / self.config.distance_resolution))
         self._slope_window_cells = int(math.ceil(self.config.min_obstacle_height / self._tan
                                                  / self.config.distance_resolution)) + 1
 
@@ -334,8 +352,28 @@ class ObstacleDetector:
                     idx = np.empty(2 * cand.size, dtype=np.int64)
                     idx[0::2], idx[1::2] = lo, cand + 1
                     zref = np.minimum.reduceat(np.append(zc, np.inf), idx)[0::2]
-                    deep = zlo[cand + 1] < zref - cfg.min_hole_depth
-                    hole[cand[deep]] = True
+                    k = cand + 1
+                    deep = zlo[k] < zref - cfg.min_hole_depth
+                    # A pit's far wall climbs back steeply right after the gap; the far side of a trough hidden
+                    # behind a crest rises gently. Small constant loop over offsets, vectorised over candidates.
+                    # The far side must climb back steeply (a pit's far wall, possibly after a floor) before it
+                    # climbs back gently (the hidden far side of a trough behind a crest). Constant loop over
+                    # the following returns, vectorised over candidates, stopping once all are decided.
+                    k, zk = k[deep], zlo[k[deep]]
+                    cand = cand[deep]
+                    wall = np.zeros(cand.size, dtype=bool)
+                    open_ = np.ones(cand.size, dtype=bool)
+                    for o in range(1, self._wall_cells + 1):
+                        m = np.minimum(k + o, M - 1)
+                        open_ &= (k + o < M) & (bm[m] == bm[k]) & (dc[m] <= dc[k] + cfg.hole_wall_window)
+                        if not np.any(open_):
+                            break
+                        back = open_ & (zc[m] - zk >= cfg.min_hole_depth)
+                        rise = zc[m] - zlo[m - 1]
+                        steep = found[m] | ((rise > 0) & (rise >= self._tan * (dc[m] - dc[m - 1])))
+                        wall |= open_ & (found[m] | (back & steep))
+                        open_ &= ~wall
+                    hole[cand[wall]] = True
             if np.any(hole):
                 np.minimum.at(hike, bm[:-1][hole], dp[hole].astype(np.float32))
         if cfg.enable_vanish_test and np.any(no_return):          # c) expected ground, no return

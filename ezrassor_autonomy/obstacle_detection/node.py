@@ -19,7 +19,7 @@ from sensor_msgs.msg import CameraInfo, Image, Imu, LaserScan, PointCloud2
 
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_matrix, rotation_matrix
-from ezrassor_autonomy.obstacle_detection.core import ObstacleConfig, ObstacleDetector, remove_yaw
+from ezrassor_autonomy.obstacle_detection.core import ObstacleConfig, ObstacleDetector, level_pose
 
 NODE = "obstacle_detection"
 
@@ -174,13 +174,10 @@ class ObstacleDetectionNode:
         except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
             self.warn(f"no transform for the camera pose ({self.base_frame} <- {frame}): {exc}")
             return
-        R_level_base = remove_yaw(R_world_base)
-        T = np.eye(4)
-        T[:3, :3] = R_level_base @ T_base_opt[:3, :3]
+        T, camera_height, normal, R_level_base = level_pose(R_world_base, T_base_opt, self.wheel_radius)
         cam_in_base = T_base_opt[:3, 3]
-        camera_height = float(cam_in_base[2] + self.wheel_radius)   # above the wheel-contact plane
         try:
-            scan = process(det, T, camera_height, R_level_base[:, 2])
+            scan = process(det, T, camera_height, normal)
         except ValueError as exc:
             self.warn(f"dropping frame: {exc}")
             return

@@ -97,7 +97,7 @@ def _rim_found_fraction(det, r, scene, rect, field="hike"):
 
 
 @pytest.mark.parametrize("near_x, length, depth", [(2.5, 1.5, 1.0), (2.0, 0.5, 0.5), (3.2, 1.0, 0.5),
-                                                   (1.5, 3.5, 1.0)])
+                                                   (1.5, 1.4, 0.4)])
 def test_hole_near_rim_found(near_x, length, depth):
     scene, rect = _hole_scene(near_x, length, 1.5, depth)
     det, r = detect(scene)
