@@ -1,0 +1,41 @@
+# sim_bridge (ezrassor_sim_bullet/bridge_node.py): PyBullet simulation of the Mini-RASSOR standing in for Gazebo.
+# Launch args of launch/sim.launch override world, seed, dem, spawn pose, camera size/rate, physics rate, rtf, gui.
+world: moon                 # flat | box_hole | slope | course50 | moon | dem (see ezrassor_sim_bullet/terrain_gen.py)
+seed: 0                     # world generator seed (moon: craters, boulders, goal) and sensor-noise seed
+world_args: {}              # extra make_world arguments, e.g. {size_m: 64.0, cell_m: 0.25} or {slope_deg: 15.0}
+dem: ""                     # DEM file (.png + .json sidecar, .asc, .txt, .tif); non-empty selects world "dem"
+spawn_x: ""                 # m, world frame; "" = the world's start pose
+spawn_y: ""                 # m
+spawn_yaw: ""               # rad
+physics_rate: 120.0         # Hz of the fixed physics step (240 gives the same motion within ~1 %, twice the cost)
+real_time_factor: 1.0       # sim seconds per wall second to aim for; 0 = as fast as possible
+renderer: egl               # egl (headless OpenGL plugin, falls back to tiny) | tiny (CPU TinyRenderer)
+camera_width: 640           # px (original Gazebo camera: 640x480, 74 deg HFOV, clip 0.105-10 m)
+camera_height: 480          # px
+camera_hfov_deg: 74.0       # deg horizontal field of view
+camera_near: 0.105          # m near clip (no depth closer than this)
+camera_far: 10.0            # m far clip (beyond: NaN depth)
+camera_rate: 10.0           # Hz of color/depth images + camera_info (0 = camera off)
+depth_noise_std: 0.0        # m of gaussian depth noise at 1 m, growing with z^2 (0 = exact depth)
+publish_points: false       # also publish depth/points (organised PointCloud2 in the optical frame)
+points_stride: 2            # keep every n-th pixel in rows and columns for depth/points
+imu_rate: 50.0              # Hz of imu (original GazeboRosImu: 50 Hz)
+imu_noise_std: 0.05         # gaussian noise on angular velocity (rad/s) and linear acceleration (m/s^2), as original
+odom_rate: 50.0             # Hz of wheel_odom (diff_drive_controller-style, from wheel encoders)
+wheel_odom_covariance: 0.001  # pose/twist x,y variance in wheel_odom (yaw 10x; z, roll, pitch 1e6)
+ground_truth_rate: 50.0     # Hz of ground_truth/odom (world -> base_link)
+joint_state_rate: 50.0      # Hz of joint_states (original joint_state_controller: 50 Hz)
+publish_odom_tf: false      # publish odom -> base_link from wheel odometry (off when the EKF owns that tf)
+cmd_timeout: 0.5            # s: wheels brake when the last cmd_vel is older (sim time)
+max_linear_speed: 1.0       # m/s cmd_vel clip (original diff_drive_controller limit)
+max_linear_accel: 1.0       # m/s^2 ramp
+max_angular_speed: 2.0      # rad/s cmd_vel clip
+max_angular_accel: 3.0      # rad/s^2 ramp
+yaw_rate_kp: 1.0            # base controller yaw-rate loop on the gyro (skid steering); 0 and 0 = open loop
+yaw_rate_ki: 4.0            # 1/s integral gain of that loop
+arm_start: 1.65             # rad arm angle at spawn (raised: drums out of the camera view)
+odom_frame: odom            # frame_id of wheel_odom
+base_frame: base_link       # child frame of wheel_odom and ground_truth/odom
+camera_frame: depth_camera_optical_frame   # frame_id of images, camera_info and points
+imu_frame: imu_link         # frame_id of imu
+world_frame: world          # frame_id of ground_truth/odom

@@ -1,0 +1,45 @@
+<launch>
+  <!-- PyBullet simulation of the Mini-RASSOR (stands in for the original Gazebo set-up), headless, sim time.
+       Topics in the robot namespace (ns): color/image_raw, color/camera_info, depth/image_raw, depth/camera_info,
+       depth/points (publish_points), imu, wheel_odom, ground_truth/odom, joint_states; /clock; subscribes
+       cmd_vel and {front,back}_{arm,drum}_instructions. Parameters: config/sim.yaml. -->
+  <arg name="ns" default="ezrassor" doc="robot namespace"/>
+  <arg name="world" default="moon" doc="flat | box_hole | slope | course50 | moon | dem"/>
+  <arg name="seed" default="0" doc="world and noise seed"/>
+  <arg name="dem" default="" doc="DEM file to drive on (selects world dem)"/>
+  <arg name="spawn_x" default="" doc="m; empty = the world's start"/>
+  <arg name="spawn_y" default="" doc="m"/>
+  <arg name="spawn_yaw" default="" doc="rad"/>
+  <arg name="camera_width" default="640" doc="px"/>
+  <arg name="camera_height" default="480" doc="px"/>
+  <arg name="camera_rate" default="10.0" doc="Hz (0 = no camera)"/>
+  <arg name="publish_points" default="false" doc="also publish depth/points"/>
+  <arg name="renderer" default="egl" doc="egl | tiny"/>
+  <arg name="physics_rate" default="120.0" doc="Hz of the physics step"/>
+  <arg name="real_time_factor" default="1.0" doc="target sim/wall speed; 0 = as fast as possible"/>
+  <arg name="publish_odom_tf" default="false" doc="odom->base_link tf from wheel odometry (off when the EKF runs)"/>
+  <arg name="gui" default="false" doc="PyBullet GUI window (needs a display)"/>
+  <arg name="description" default="true" doc="also start robot_state_publisher (launch/description.launch)"/>
+  <param name="/use_sim_time" value="true"/>
+  <group ns="$(arg ns)">
+    <include if="$(arg description)" file="$(find ezrassor_autonomy)/launch/description.launch"/>
+    <node pkg="ezrassor_autonomy" type="sim_bridge" name="sim_bridge" output="screen" required="true">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/sim.yaml"/>
+      <param name="world" value="$(arg world)"/>
+      <param name="seed" value="$(arg seed)"/>
+      <param name="dem" value="$(arg dem)"/>
+      <param name="spawn_x" value="$(arg spawn_x)"/>
+      <param name="spawn_y" value="$(arg spawn_y)"/>
+      <param name="spawn_yaw" value="$(arg spawn_yaw)"/>
+      <param name="camera_width" value="$(arg camera_width)"/>
+      <param name="camera_height" value="$(arg camera_height)"/>
+      <param name="camera_rate" value="$(arg camera_rate)"/>
+      <param name="publish_points" value="$(arg publish_points)"/>
+      <param name="renderer" value="$(arg renderer)"/>
+      <param name="physics_rate" value="$(arg physics_rate)"/>
+      <param name="real_time_factor" value="$(arg real_time_factor)"/>
+      <param name="publish_odom_tf" value="$(arg publish_odom_tf)"/>
+      <param name="gui" value="$(arg gui)"/>
+    </node>
+  </group>
+</launch>
