@@ -16,6 +16,10 @@ heightfield_thickness: 2.0 # m of solid below the lowest terrain sample (stops w
 sphere_wheels: true        # wheel collision: sphere of the URDF radius (true) or the URDF cylinder (false)
 boulder_shape: sphere      # boulders: "sphere" of the hull's volume-equivalent radius at its centroid, or "box"
                            #   (the hull's principal-axes bounding box); pyode has no trimesh/convex geoms here
+wheel_motor_damping: 100.0 # N*m per rad/s: wheel velocity motors give torque = damping * (target - rate), capped
+                           #   at the torque limit (motor-row CFM = 1/damping). 0 = rigid motor (exact speed, as
+                           #   Gazebo's joint velocity motor); rigid motors chatter (+-3 N*m) against the
+                           #   simulator's per-wheel regolith-slip targets and read 14 % slip at any slope
 arm_position_gain: 10.0    # 1/s: arm position servo = velocity motor at gain * (target - angle), capped
 render: true               # keep a PyBullet DIRECT client with the same scene for render_rgbd (camera only)
 wheel:                     # rover wheel <-> terrain/obstacle contact (Gazebo <gazebo reference="wheel"> tags)

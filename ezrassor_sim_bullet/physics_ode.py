@@ -48,7 +48,7 @@ ROVER_HANDLE = 1000000
 # ParamFMax = 3 sets dParamLoVel and the motor never pushes), and dContactMotionN (0x80) was inserted before
 # dContactSlip1 (so pyode's ContactSlip1 = 0x80 does nothing and its ContactSlip2 = 0x100 is slip 1).
 # These are ODE 0.16's values (include/ode/common.h, contact.h); tests/sim_ode checks them by behaviour.
-P_LO_STOP, P_HI_STOP, P_VEL, P_FMAX = 0, 1, 2, 5
+P_LO_STOP, P_HI_STOP, P_VEL, P_FMAX, P_CFM = 0, 1, 2, 5, 8
 C_MU2, C_FDIR1, C_SOFT_ERP, C_SOFT_CFM, C_SLIP1, C_SLIP2 = 0x001, 0x002, 0x008, 0x010, 0x100, 0x200
 # Friction pyramid in both tangent directions (Coulomb mu x normal force, as Gazebo sets); without it ODE reads
 # mu as a constant force limit in newtons.
@@ -85,12 +85,14 @@ def _merge(base, extra, where):
 def _validate(cfg, where):
     need = ("time_step", "gravity", "solver", "quick_iterations", "erp", "cfm", "contact_surface_layer",
             "contact_max_correcting_vel", "max_contacts", "heightfield_thickness", "sphere_wheels",
-            "boulder_shape", "arm_position_gain", "render", "wheel", "body", "obstacle_mu")
+            "boulder_shape", "arm_position_gain", "wheel_motor_damping", "render", "wheel", "body", "obstacle_mu")
     missing = [k for k in need if k not in cfg]
     if missing:
         raise ValueError(f"{where}: missing ODE parameters {missing}")
     if not (0 < float(cfg["time_step"]) <= 0.05):
         raise ValueError(f"{where}: time_step must be in (0, 0.05] s, got {cfg['time_step']}")
+    if float(cfg["wheel_motor_damping"]) < 0:
+        raise ValueError(f"{where}: wheel_motor_damping must be >= 0 (0 = rigid motor)")
     if cfg["solver"] not in ("quick", "step"):
         raise ValueError(f"{where}: solver must be 'quick' or 'step', got {cfg['solver']!r}")
     if cfg["boulder_shape"] not in ("sphere", "box"):
@@ -476,6 +478,10 @@ class OdeBackend(PhysicsBackend):
             self.hinges[h["name"]] = j
             self._hinge_axis_local[h["name"]] = h["axis"]
         self._wheel_joints = [self.hinges[n] for n in WHEELS]
+        damping = float(self.cfg["wheel_motor_damping"])
+        if damping > 0:      # motor row CFM = 1 / damping: torque = damping * (target - rate), capped at FMax
+            for j in self._wheel_joints:
+                j.setParam(P_CFM, 1.0 / damping)
         self._wheel_bodies = [self.bodies[h["child"]] for n in WHEELS for h in self._hinges_def if h["name"] == n]
         self._servo = {}     # joint name -> (target, max_velocity, max_force)
         self.rover = ROVER_HANDLE

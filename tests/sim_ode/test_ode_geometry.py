@@ -123,6 +123,27 @@ def test_ode_enum_values_by_behaviour():
     assert spin(po.P_FMAX) == pytest.approx(2.0, abs=1e-6)
     assert abs(spin(ode.ParamFMax)) < 1e-9
 
+    def damped(gain, torque):
+        """Steady rate of a motor (target 2 rad/s, motor-row CFM 1/gain) against a constant torque."""
+        w = ode.World()
+        b = ode.Body(w)
+        m = ode.Mass()
+        m.setSphere(100.0, 0.2)
+        b.setMass(m)
+        j = ode.HingeJoint(w)
+        j.attach(b, None)
+        j.setAnchor((0, 0, 0))
+        j.setAxis((0, 1, 0))
+        j.setParam(po.P_VEL, 2.0)
+        j.setParam(po.P_FMAX, 100.0)
+        j.setParam(po.P_CFM, 1.0 / gain)
+        for _ in range(300):
+            b.addTorque((0, -torque, 0))
+            w.step(0.01)
+        return j.getAngleRate()
+
+    assert damped(100.0, 5.0) == pytest.approx(2.0 - 5.0 / 100.0, abs=2e-3)    # torque = gain * error
+
     def push(mode):
         """x velocity after 2 s of a 10 kg box on a plane pushed by 10 N along x; mu 1 at 1.62 m/s^2 holds
         up to 16.2 N, so without force-dependent slip it stays put."""

@@ -51,7 +51,8 @@ def test_rest_pose_and_imu(flat):
 
 
 def test_straight_drive_matches_command(flat):
-    """0.3 m/s for 8 s then stop: distance 2.40 m within 5 %, lateral < 2 cm, heading < 1 deg."""
+    """0.3 m/s for 8 s then stop: distance 2.40 m within 4 %, lateral < 2 cm, heading < 1 deg, odometry
+    within 3 % (the PyBullet test's tolerances)."""
     with ode_sim(flat) as sim:
         sim.step(0.5)
         g0, o0 = sim.ground_truth(), sim.read_wheel_odometry()
@@ -62,10 +63,10 @@ def test_straight_drive_matches_command(flat):
     d = g1.position - g0.position
     print(f"ODE straight: {d[0]:.3f} m of 2.400, lateral {d[1] * 1000:.1f} mm, "
           f"heading {math.degrees(g1.yaw - g0.yaw):.2f} deg, v_end {v_end:.3f}, odometry {o1.distance - o0.distance:.3f}")
-    assert v_end == pytest.approx(0.3, rel=0.05)
-    assert d[0] == pytest.approx(0.3 * 8.0, rel=0.05)
+    assert v_end == pytest.approx(0.3, rel=0.03)
+    assert d[0] == pytest.approx(0.3 * 8.0, rel=0.04)
     assert abs(d[1]) < 0.02 and abs(g1.yaw - g0.yaw) < math.radians(1.0)
-    assert (o1.distance - o0.distance) == pytest.approx(d[0], rel=0.05)
+    assert (o1.distance - o0.distance) == pytest.approx(d[0], rel=0.03)
 
 
 def test_turn_in_place_matches_command(flat):
