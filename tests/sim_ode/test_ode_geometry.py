@@ -192,18 +192,20 @@ def test_config_errors():
     be.close()
 
 
-def test_render_uses_ode_pose():
+@pytest.mark.parametrize("renderer", ["tiny", "egl"])
+def test_render_uses_ode_pose(renderer):
     """PyBullet renders the camera from the ODE state: after driving, the render client's rover sits at the
     ODE pose, and rendered depth matches ODE ray casts (median < 2 mm) with the box face where it belongs."""
     spec = make_world("box_hole", seed=0, texture=False)
     box = spec.obstacles_of("box")[0]
-    cfg = SimConfig(renderer="tiny", camera_width=160, camera_height=120)
+    cfg = SimConfig(renderer=renderer, camera_width=160, camera_height=120)
     with make_ode_simulation(spec, cfg) as sim:
         for _ in range(15):
             sim.set_cmd_vel(0.3, 0.1)
             sim.step(0.1)
         frame = sim.render_rgbd()
         gt = sim.ground_truth()
+        assert sim.renderer == renderer and frame.renderer == renderer
         assert gt.position[0] > 0.3
         rb = sim.backend._render
         pos, q, _, _ = rb.base_state()
