@@ -1,7 +1,7 @@
 """rospy bridge: runs world.Simulation and makes it look like the original Gazebo set-up.
 
 Publishes (relative names, so they land in the robot namespace of the launch file):
-  /clock                      rosgraph_msgs/Clock, sim time (every physics step)
+  /clock                      rosgraph_msgs/Clock, sim time (clock_rate, at most every physics step)
   color/image_raw             sensor_msgs/Image rgb8            color/camera_info
   depth/image_raw             sensor_msgs/Image 32FC1 metres, NaN = no return;  depth/camera_info
   depth/points                sensor_msgs/PointCloud2 (organised, optical frame; only if publish_points)
@@ -66,6 +66,7 @@ class SimBridge:
                       (("camera", 10.0), ("imu", 50.0), ("odom", 50.0), ("ground_truth", 50.0),
                        ("joint_state", 50.0))}
         self.rtf_target = float(gp("~real_time_factor", 1.0))
+        self.clock_rate = float(gp("~clock_rate", 60.0))
         self.publish_points = bool(gp("~publish_points", False))
         self.points_stride = max(1, int(gp("~points_stride", 2)))
         self.publish_odom_tf = bool(gp("~publish_odom_tf", False))
@@ -189,21 +190,31 @@ class SimBridge:
         wall0, sim0 = time.monotonic(), sim.time
         report_wall, report_sim = wall0, sim0
         clock = Clock()
+        clock_period = 1.0 / max(self.clock_rate, 1e-3)
+        last_clock = -1e9
         while not rospy.is_shutdown():
             self._apply_pending()
             sim.step()
             stamp = self._stamp()
-            clock.clock = stamp
-            self.clock_pub.publish(clock)
-            for k, fn in jobs:
-                if sim.time + 1e-9 >= next_t[k]:
-                    try:
-                        fn(stamp)
-                    except Exception as exc:   # a sensor failing must not stop the world
-                        rospy.logerr_throttle(5.0, f"sim_bridge: {k} publish failed: {exc}")
-                    next_t[k] += 1.0 / self.rates[k]
-                    if next_t[k] < sim.time:          # fell behind (e.g. after a long render): no burst
-                        next_t[k] = sim.time + 1.0 / self.rates[k]
+            due = [(k, fn) for k, fn in jobs if sim.time + 1e-9 >= next_t[k]]
+            # the clock never lags a sensor stamp (tf lookups at that stamp must not be in the future)
+            if due or sim.time - last_clock >= clock_period - 1e-9:
+                clock.clock = stamp
+                last_clock = sim.time
+                try:
+                    self.clock_pub.publish(clock)
+                except rospy.ROSException:       # topic closed: shutting down
+                    break
+            for k, fn in due:
+                try:
+                    fn(stamp)
+                except Exception as exc:   # a sensor failing must not stop the world
+                    if rospy.is_shutdown():
+                        break
+                    rospy.logerr_throttle(5.0, f"sim_bridge: {k} publish failed: {exc}")
+                next_t[k] += 1.0 / self.rates[k]
+                if next_t[k] < sim.time:          # fell behind (e.g. after a long render): no burst
+                    next_t[k] = sim.time + 1.0 / self.rates[k]
             if self.rtf_target > 0:
                 ahead = (sim.time - sim0) / self.rtf_target - (time.monotonic() - wall0)
                 if ahead > 0.002:
