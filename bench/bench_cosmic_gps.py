@@ -64,7 +64,7 @@ def perturb(up, angle_deg, rng):
 def peer_solve(t3, img, cam, up_cam, fov_hint, frame):
     uv, _ = cam.project(up_cam[None])
     pil = Image.fromarray(img.astype(np.float32))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     # cedar-solve measures pixels from the top-left image corner (pixel centres at +0.5); ours are centred
     kw = dict(target_pixel=np.array([[uv[0, 1] + 0.5, uv[0, 0] + 0.5]]))
     if fov_hint is not None:
@@ -75,6 +75,7 @@ def peer_solve(t3, img, cam, up_cam, fov_hint, frame):
         print(f"  peer raised {type(exc).__name__}: {exc}")
         res = {"RA": None}
     ms = (time.perf_counter() - t0) * 1e3
+    peer_solve.cpu_ms = (time.process_time() - c0) * 1e3
     if res.get("RA") is None:
         return None, ms
     ra = np.ravel(res["RA_target"])[0]
@@ -131,9 +132,10 @@ def main():
         n_view = int((load_bsc().vmag[tr.star_index] <= 6.0).sum())
         R = tr.frame.radius_km
         row = dict(body=body, fov=fov, lat=lat, lon=lon, n_view=n_view, radius=R)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fx = solver.solve(img, t, cam, body, tr.up_cam, cfg)
         row["ms"] = (time.perf_counter() - t0) * 1e3
+        row["cpu_ms"] = (time.process_time() - c0) * 1e3
         row["ok"] = fx.valid
         row["err"] = float(sky.great_circle_km(lat, lon, fx.lat_deg, fx.lon_deg, R)) if fx.valid else np.nan
         row["est_lat"], row["est_lon"] = fx.lat_deg, fx.lon_deg
@@ -145,7 +147,7 @@ def main():
         row["err_tilt"] = float(sky.great_circle_km(lat, lon, fn.lat_deg, fn.lon_deg, R)) if fn.valid else np.nan
         if peer is not None and body == "earth":
             pr, pms = peer_solve(peer, img, cam, tr.up_cam, fov, tr.frame)
-            row["peer_ok"], row["peer_ms"] = pr is not None, pms
+            row["peer_ok"], row["peer_ms"], row["peer_cpu_ms"] = pr is not None, pms, peer_solve.cpu_ms
             row["peer_err"] = float(sky.great_circle_km(lat, lon, pr[0], pr[1], R)) if pr else np.nan
             pn, _ = peer_solve(peer, img, cam, noisy_up, fov, tr.frame)
             row["peer_ok_tilt"] = pn is not None
@@ -199,6 +201,11 @@ def main():
             pb = lambda r: "peer_blind_ok" in r  # noqa: E731
             fig.update(summarise("peer_blind_earth", col("peer_blind_err", pb), col("peer_blind_ok", pb).astype(bool),
                                  col("n_view", pb) >= 6, col("peer_blind_ms", pb), col("radius", pb)))
+    fig["ours_earth_median_cpu_ms"] = round(float(np.median(col("cpu_ms", lambda r: r["body"] == "earth"))), 2)
+    fig["ours_moon_median_cpu_ms"] = round(float(np.median(col("cpu_ms", lambda r: r["body"] == "moon"))), 2)
+    if peer is not None:
+        fig["peer_earth_median_cpu_ms"] = round(float(np.nanmedian(col("peer_cpu_ms", lambda r: "peer_ok" in r))), 2)
+    fig["load_average_1min"] = round(os.getloadavg()[0], 2)
     fig["images_lt6_stars"] = int((col("n_view") < 6).sum())
     fig["peer"] = "cedar-solve 0.5.1" if peer is not None else "unavailable"
     os.makedirs(OUT_DIR, exist_ok=True)
