@@ -36,6 +36,8 @@ filter:
   motion_noise_min_m: 0.05     # prediction noise std added at every update, m
   map_yaw_offset_rad: 0.0      # map heading = odometry heading + this (odom and map share the heading)
   resample_threshold: 0.5      # residual resampling when neff = 1/sum(w^2) < threshold * N
+  min_match_quality: 0.45      # posterior-weighted ZNCC of a view below this = the view does not fit (flagged)
+  reset_after_inconsistent: 2  # that many misfit views in a row -> restart from the uniform prior (0 = never)
   ambiguity_radius_m: 2.0      # weight mass within this radius of the estimate ...
   ambiguity_min_mass: 0.6      # ... below this means ambiguous (multi-modal / flat)
   ambiguity_max_std_m: 3.0     # or a position std above this means ambiguous

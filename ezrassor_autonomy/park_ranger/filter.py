@@ -36,6 +36,8 @@ class ParkRangerConfig:
     motion_noise_min_m: float = 0.05     # std added at every prediction
     map_yaw_offset_rad: float = 0.0      # map heading = odometry heading + this
     resample_threshold: float = 0.5      # resample when neff < threshold * N
+    min_match_quality: float = 0.45      # posterior-weighted ZNCC of the view below this = inconsistent view
+    reset_after_inconsistent: int = 2    # that many inconsistent updates in a row -> restart from uniform (0 = never)
     ambiguity_radius_m: float = 2.0      # mass within this of the estimate ...
     ambiguity_min_mass: float = 0.6      # ... below this -> ambiguous
     ambiguity_max_std_m: float = 3.0     # or a position std above this -> ambiguous
@@ -79,6 +81,9 @@ class Estimate:
     measured: bool                        # False when the local DEM was unusable (prediction only)
     resampled: bool
     iteration: int
+    quality: float = float("nan")         # posterior-weighted ZNCC of the view at the particles (-1..1)
+    inconsistent: bool = False            # quality < min_match_quality: the view does not fit the belief
+    reset: bool = False                   # the filter restarted from the uniform prior in this update
     extra: dict = field(default_factory=dict)
 
     @property
@@ -139,6 +144,8 @@ class ParkRanger:
         self.w = np.full(self.n, 1.0 / self.n)
         self.last_odom = None
         self.iteration = 0
+        self.quality = float("nan")
+        self.bad_streak = 0
 
     @property
     def neff(self):
@@ -184,7 +191,8 @@ class ParkRanger:
             noise_m=self.cfg.noise_m, zncc_temperature=self.cfg.zncc_temperature,
             residual_sigma_m=self.cfg.residual_sigma_m, residual_effective_cells=self.cfg.residual_effective_cells,
             min_overlap=self.cfg.min_overlap, hist_method=lk.HIST_METHODS[self.cfg.hist_method],
-            hist_bins=self.cfg.hist_bins, hist_power=self.cfg.hist_power)
+            hist_bins=self.cfg.hist_bins, hist_power=self.cfg.hist_power, with_quality=True)
+        ll, q = ll
         with np.errstate(divide="ignore"):
             logw = np.log(self.w) + ll
         top = np.max(logw)
@@ -192,6 +200,7 @@ class ParkRanger:
             return False
         w = np.exp(logw - top)
         self.w = w / w.sum()
+        self.quality = float(self.w @ q)
         return True
 
     def estimate(self):
@@ -222,13 +231,26 @@ class ParkRanger:
             self.last_odom = np.asarray(odom_xy, dtype=float)
         else:
             self.w = self.w / self.w.sum()
+        self.quality = float("nan")
         measured = self.measure(odom_yaw, local_heights, local_mask)
+        inconsistent = measured and not self.quality >= self.cfg.min_match_quality
+        self.bad_streak = self.bad_streak + 1 if inconsistent else 0
+        reset = False
+        if inconsistent and 0 < self.cfg.reset_after_inconsistent <= self.bad_streak:
+            # the belief no longer explains the views (a wrong mode after a bad view, a kidnap): start over
+            last, it = self.last_odom, self.iteration
+            self.reset_uniform()
+            self.last_odom, self.iteration = last, it
+            measured = self.measure(odom_yaw, local_heights, local_mask)
+            inconsistent = measured and not self.quality >= self.cfg.min_match_quality
+            reset = True
         mean, cov, near, ambiguous = self.estimate()
         neff = self.neff
         resampled = self.resample_if_needed()
         self.iteration += 1
-        return Estimate(float(mean[0]), float(mean[1]), cov, neff, near, bool(ambiguous), measured, resampled,
-                        self.iteration)
+        return Estimate(float(mean[0]), float(mean[1]), cov, neff, near, bool(ambiguous or inconsistent),
+                        measured, resampled, self.iteration, quality=self.quality, inconsistent=bool(inconsistent),
+                        reset=reset)
 
     # ----- output ------------------------------------------------------------------------------------------
     def weights_grid(self):

@@ -206,26 +206,28 @@ class DemMatcher:
 
     def loglik_map(self, rd, local, mask, kind, noise_m, zncc_temperature, residual_sigma_m,
                    residual_effective_cells, min_overlap, crop=None):
+        """(log-likelihood map, regularised ZNCC map) over the (cropped) canvas. kind "quality" gives the ZNCC
+        map only (for the histogram likelihood's match-quality report)."""
         n_tpl = float(mask.sum())
         n, cov, var_i, var_t = self.moment_maps(rd, local, mask, crop)
+        # regularised ZNCC: the height-noise variance in both denominators pulls flat windows to 0
+        reg = n * noise_m ** 2
+        rho = cov / np.sqrt((var_i + reg) * (var_t + reg) + 1e-300)
+        enough = n >= min_overlap * n_tpl
+        rho = np.where(enough, rho, 0.0)
+        if kind == "quality":
+            return None, rho
         if kind == "zncc":
-            # regularised ZNCC: the height-noise variance in both denominators pulls flat windows to 0
-            reg = n * noise_m ** 2
-            rho = cov / np.sqrt((var_i + reg) * (var_t + reg) + 1e-300)
             ll = (rho - 1.0) / zncc_temperature
-            worst = -2.0 / zncc_temperature
         elif kind == "residual":
             ssd = np.maximum(var_i + var_t - 2.0 * cov, 0.0)          # best offset removed
             msr = ssd / np.maximum(n, 1.0)
             ll = -0.5 * residual_effective_cells * msr / residual_sigma_m ** 2
-            worst = None
         else:
             raise ValueError(f"unknown correlation likelihood {kind!r}")
         # windows that overlap the DEM too little are treated as the worst match
-        enough = n >= min_overlap * n_tpl
-        if worst is None:
-            worst = float(ll[enough].min()) if enough.any() else 0.0
-        return np.where(enough, ll, worst)
+        worst = float(ll[enough].min()) if enough.any() else 0.0
+        return np.where(enough, ll, worst), rho
 
     # ----- the seed's histogram measure ------------------------------------------------------------------
     def hist_loglik(self, rd, a, b, local, mask, method, bins, power, chunk=32768):
@@ -256,10 +258,12 @@ class DemMatcher:
     # ----- all particles -----------------------------------------------------------------------------------
     def particle_loglik(self, xy, heading, local, mask, kind="zncc", headings_offsets=(0.0,), noise_m=0.05,
                         zncc_temperature=0.1, residual_sigma_m=0.1, residual_effective_cells=20.0,
-                        min_overlap=0.6, hist_method=cv2.HISTCMP_CORREL, hist_bins=10, hist_power=1.0):
+                        min_overlap=0.6, hist_method=cv2.HISTCMP_CORREL, hist_bins=10, hist_power=1.0,
+                        with_quality=False):
         """Log-likelihood (P,) of the local DEM (heights, mask in the local grid) for particles at world xy
         (P, 2) seeing it at `heading`. With several heading offsets the best one per particle is kept.
-        Particles outside the DEM get -inf."""
+        Particles outside the DEM get -inf. with_quality=True also returns the regularised ZNCC (P,) of each
+        particle's patch (the match quality, -1..1, whatever the likelihood)."""
         if kind not in LIKELIHOODS:
             raise ValueError(f"likelihood must be one of {LIKELIHOODS}, got {kind!r}")
         local = np.asarray(local, dtype=np.float64)
@@ -271,15 +275,22 @@ class DemMatcher:
         ny, nx = self.heights.shape
         inside = (pix[:, 0] >= -0.5) & (pix[:, 1] >= -0.5) & (pix[:, 0] <= nx - 0.5) & (pix[:, 1] <= ny - 0.5)
         best = np.full(pix.shape[0], -np.inf)
+        quality = np.full(pix.shape[0], -1.0)
+        args = (noise_m, zncc_temperature, residual_sigma_m, residual_effective_cells, min_overlap)
         for off in headings_offsets:
             rd = self.rotated(heading + off)
             a, b = rd.to_canvas(pix)
+            crop = self.crop_for(rd, np.where(inside, a, np.nan), np.where(inside, b, np.nan))
+            rho = None
             if kind == "hist":
                 ll = self.hist_loglik(rd, a, b, local, mask, hist_method, hist_bins, hist_power)
+                if with_quality:
+                    rho = self.loglik_map(rd, local, mask, "quality", *args, crop)[1]
             else:
-                crop = self.crop_for(rd, np.where(inside, a, np.nan), np.where(inside, b, np.nan))
-                lmap = self.loglik_map(rd, local, mask, kind, noise_m, zncc_temperature, residual_sigma_m,
-                                       residual_effective_cells, min_overlap, crop)
+                lmap, rho = self.loglik_map(rd, local, mask, kind, *args, crop)
                 ll = _bilinear(lmap, a - crop[0], b - crop[2], float(lmap.min()))
+            if with_quality:
+                quality = np.maximum(quality, _bilinear(rho, a - crop[0], b - crop[2], 0.0))
             best = np.maximum(best, ll)
-        return np.where(inside, best, -np.inf)
+        ll = np.where(inside, best, -np.inf)
+        return (ll, np.where(inside, quality, -1.0)) if with_quality else ll

@@ -180,7 +180,8 @@ class ParkRangerNode:
             self.weights_pub.publish(self._weights_msg(msg.header.stamp))
         rospy.loginfo_throttle(
             10.0, f"park_ranger: #{est.iteration} ({est.x:.1f}, {est.y:.1f}) std {est.std_m:.2f} m "
-                  f"mass {est.mass_near:.2f} neff {est.neff:.0f}{' AMBIGUOUS' if est.ambiguous else ''}")
+                  f"mass {est.mass_near:.2f} neff {est.neff:.0f} match {est.quality:.2f}"
+                  f"{' AMBIGUOUS' if est.ambiguous else ''}{' RESTARTED' if est.reset else ''}")
 
     def _pose_msg(self, est, yaw, stamp):
         out = PoseWithCovarianceStamped()

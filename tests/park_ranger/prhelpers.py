@@ -102,7 +102,7 @@ def trajectory(h, cell_m, origin, rng, steps, step_m=2.0, margin_m=12.0):
 
 
 def run_trial(pr, h, cell_m, origin, rng, steps=10, step_m=2.0, odom_noise_frac=0.0, heading_err_deg=0.0,
-              view_noise_m=0.03, callback=None):
+              view_noise_m=0.03, callback=None, bad_views=()):
     """Drive a random trajectory; feed the filter odometry (with drift) and synthetic local DEMs aligned to
     the odometry heading. Returns (list of Estimates, truth (steps, 3))."""
     truth = trajectory(h, cell_m, origin, rng, steps, step_m)
@@ -118,8 +118,13 @@ def run_trial(pr, h, cell_m, origin, rng, steps=10, step_m=2.0, odom_noise_frac=
             d = d * (1 + rng.normal(0, odom_noise_frac)) + rng.normal(0, odom_noise_frac * np.hypot(*d), 2)
             odom = odom + d
         odom_yaw = yaw + err
-        local, mask = synthetic_view(h, cell_m, origin, pr.grid, x, y, yaw, rng, noise_m=view_noise_m,
-                                     view_yaw=odom_yaw)
+        if k in bad_views:      # an outlier view: what the camera would see somewhere else entirely
+            ny, nx = h.shape
+            bx, by = origin[0] + rng.uniform(10, nx - 11) * cell_m, origin[1] + rng.uniform(10, ny - 11) * cell_m
+            local, mask = synthetic_view(h, cell_m, origin, pr.grid, bx, by, odom_yaw, rng, noise_m=view_noise_m)
+        else:
+            local, mask = synthetic_view(h, cell_m, origin, pr.grid, x, y, yaw, rng, noise_m=view_noise_m,
+                                         view_yaw=odom_yaw)
         est = pr.update(odom, odom_yaw, local, mask)
         ests.append(est)
         if callback:

@@ -161,3 +161,24 @@ def test_heading_offsets_recover_a_large_heading_error():
     ests, truth = run_trial(pr, h, c, o, np.random.default_rng(51), steps=10, odom_noise_frac=0.03,
                             heading_err_deg=8.0)
     assert _final_error(ests, truth) <= 2 * c
+
+
+@pytest.mark.parametrize("kind", ["zncc", "residual"])
+def test_a_view_from_elsewhere_is_flagged_and_a_wrong_mode_is_left(kind):
+    """Outlier views (what the camera would see somewhere else) at updates 1 and 5. The first can pull the
+    particles into a wrong mode; the views after it then do not fit (low match quality), the update is flagged
+    inconsistent/ambiguous, and after two such updates the filter restarts from the uniform prior. At the end
+    the fix is right again."""
+    for seed in (61, 62, 63):
+        h, c, o = lunar_dem(seed, 129, 1.0)
+        pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind, seed=seed))
+        ests, truth = run_trial(pr, h, c, o, np.random.default_rng(seed), steps=12, odom_noise_frac=0.05,
+                                heading_err_deg=2.0, bad_views=(1, 5))
+        assert _final_error(ests, truth) <= 2 * c, seed
+        assert not ests[-1].ambiguous and ests[-1].quality > 0.7
+        assert ests[5].ambiguous                                    # the bad view is flagged, not trusted
+        if not ests[4].ambiguous:                                   # converged before it: flagged as a misfit
+            assert ests[5].inconsistent and ests[5].quality < 0.45
+        wrong = [k for k, e in enumerate(ests)
+                 if math.hypot(e.x - truth[k, 0], e.y - truth[k, 1]) > 2 * c and not e.ambiguous]
+        assert len(wrong) <= 2, (seed, wrong)                      # at most two confident wrong fixes in a row
