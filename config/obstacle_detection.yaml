@@ -8,6 +8,7 @@ min_hole_depth: 0.10         # m: depression test, the next return after a gap l
 min_hole_gap: 0.25           # m: depression test, smallest gap between consecutive returns (hole length seen)
 hole_reference_window: 1.0   # m: ground level = the lowest cell centroid this far before the gap
 hole_wall_window: 1.5        # m: depression test, returns after the gap must climb back steeply (the far wall) within this
+enable_hike_test: true       # the original's min_hole_diameter gap test (on rolling terrain it also flags long crest shadows)
 enable_depression_test: true # find holes shorter than min_hole_diameter at their near rim (the original missed them)
 enable_vanish_test: true     # no-return pixels that should have seen the rover's ground plane within max_obstacle_dist
 vanish_min_pixels: 3         # vanish test: no-return pixels a beam needs (isolated dropouts are ignored)
@@ -18,6 +19,7 @@ range_min: 0.105             # m: LaserScan range_min (the original's); nearer p
 range_max: 10.0              # m: LaserScan range_max (the original's); farther points are ignored
 beam_count: 320              # beams over the HFOV (0 = image width, the original's 640: aliases gaps in some beams)
 pixel_stride: 1              # use every n-th row and column of the depth image (1 = all)
+row_stride: 1                # additionally only every n-th row (2 halves the cost; see bench for the effect)
 scan_time: 0.0333333         # s: LaserScan scan_time (1/30, the camera rate)
 # node
 base_frame: base_link        # rover body frame (tf base_link <- camera optical frame gives the mount)

@@ -50,6 +50,7 @@ class ObstacleConfig:
     min_hole_gap: float = 0.25           # m, depression test: smallest gap between returns (hole length seen)
     hole_reference_window: float = 1.0   # m, ground level = lowest cell centroid this far before the gap
     hole_wall_window: float = 1.5        # m, depression test: the far wall must climb back within this
+    enable_hike_test: bool = True        # a) above (the original's rule; also flags long shadows behind crests)
     enable_depression_test: bool = True  # b) above
     enable_vanish_test: bool = True      # c) above
     vanish_min_pixels: int = 3           # vanish test: no-return pixels per beam needed (ignores dropouts)
@@ -60,6 +61,7 @@ class ObstacleConfig:
     range_max: float = 10.0              # m, LaserScan range_max; farther points are ignored
     beam_count: int = 0                  # beams over the HFOV; 0 = image width (like the original)
     pixel_stride: int = 1                # use every n-th row and column (1 = full image)
+    row_stride: int = 1                  # additionally use only every n-th row (columns keep beam coverage)
     scan_time: float = 1.0 / 30.0        # s, LaserScan scan_time
 
     @classmethod
@@ -85,8 +87,9 @@ class ObstacleConfig:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
         if self.range_min >= self.range_max:
             raise ValueError("range_min must be below range_max")
-        if int(self.neighbour_cells) < 1 or int(self.pixel_stride) < 1 or int(self.beam_count) < 0:
-            raise ValueError("neighbour_cells and pixel_stride must be >= 1, beam_count >= 0")
+        if (int(self.neighbour_cells) < 1 or int(self.pixel_stride) < 1 or int(self.row_stride) < 1
+                or int(self.beam_count) < 0):
+            raise ValueError("neighbour_cells, pixel_stride and row_stride must be >= 1, beam_count >= 0")
         if self.range_max / self.distance_resolution > 5000:
             raise ValueError("range_max / distance_resolution too large (> 5000 cells per beam)")
 
@@ -180,8 +183,9 @@ class ObstacleDetector:
         self.layout = layout if layout is not None else scan_layout_from_intrinsics(
             K, self.width, self.config.beam_count)
         s = int(self.config.pixel_stride)
+        self._row_step = s * int(self.config.row_stride)
         u = np.arange(0, self.width, s, dtype=np.float64)
-        v = np.arange(0, self.height, s, dtype=np.float64)
+        v = np.arange(0, self.height, self._row_step, dtype=np.float64)
         uu, vv = np.meshgrid(u, v)
         # Optical rays with unit z (so point = z-depth * ray), shape (3, N).
         self._rays = np.stack([(uu - K[0, 2]) / K[0, 0], (vv - K[1, 2]) / K[1, 1],
@@ -231,22 +235,24 @@ class ObstacleDetector:
             z = depth.astype(np.float32, copy=False)
         else:
             raise ValueError(f"depth image dtype {depth.dtype} not supported (float32 metres or uint16 mm)")
-        if self._stride > 1:
-            z = z[::self._stride, ::self._stride]
+        if self._stride > 1 or self._row_step > 1:
+            z = z[::self._row_step, ::self._stride]
         z = z.reshape(-1)
         R, t = self._rotation(T_level_camera)
         dirs = self._directions(R)                # level-frame direction per unit z-depth, (3, N)
-        with np.errstate(invalid="ignore"):
+        lay = self.layout
+        with np.errstate(invalid="ignore", over="ignore"):
+            # NaN, inf, zero and negative depths fail the range test below (NaN compares false), so no masking
+            # pass is needed over the whole image.
+            h = z * dirs[2] + t[2]
+            if t[0] == 0 and t[1] == 0:           # azimuth and ground distance per ray, no per-point hypot
+                az = np.arctan2(dirs[1], dirs[0])
+                d = z * np.sqrt(dirs[0] * dirs[0] + dirs[1] * dirs[1])
+            else:
+                x, y = z * dirs[0] + t[0], z * dirs[1] + t[1]
+                az, d = np.arctan2(y, x), np.sqrt(x * x + y * y)
             valid = (z > 0) & (z < np.inf)
-            no_return = ~valid & ~(z < 0)         # NaN, +inf and 0 mean "no return"; negative is garbage
-        zz = np.where(valid, z, np.float32(0.0))
-        h = zz * dirs[2] + t[2]
-        if t[0] == 0 and t[1] == 0:               # azimuth and ground distance per ray, no per-point hypot
-            az = np.arctan2(dirs[1], dirs[0])
-            d = zz * np.sqrt(dirs[0] * dirs[0] + dirs[1] * dirs[1])
-        else:
-            x, y = zz * dirs[0] + t[0], zz * dirs[1] + t[1]
-            az, d = np.arctan2(y, x), np.sqrt(x * x + y * y)
+            no_return = (np.isnan(z) | (z == np.inf) | (z == 0)) if self.config.enable_vanish_test else None
         return self._detect(d, az, h, valid, no_return, dirs, t, camera_height, ground_normal)
 
     def process_points(self, points, T_level_camera, camera_height=None, ground_normal=None):
@@ -254,16 +260,16 @@ class ObstacleDetector:
         pts = np.asarray(points, dtype=np.float32)
         if pts.shape != (self.height, self.width, 3):
             raise ValueError(f"point array is {pts.shape}, expected {(self.height, self.width, 3)}")
-        if self._stride > 1:
-            pts = pts[::self._stride, ::self._stride]
+        if self._stride > 1 or self._row_step > 1:
+            pts = pts[::self._row_step, ::self._stride]
         pts = pts.reshape(-1, 3)
         R, t = self._rotation(T_level_camera)
-        with np.errstate(invalid="ignore"):
+        with np.errstate(invalid="ignore", over="ignore"):
             valid = np.all(np.isfinite(pts), axis=1) & (pts[:, 2] > 0)
             no_return = np.isnan(pts[:, 2]) | (pts[:, 2] == np.inf)
-        q = [np.where(valid, np.ascontiguousarray(pts[:, i]), np.float32(0.0)) for i in range(3)]
-        px, py, pz = (R[i, 0] * q[0] + R[i, 1] * q[1] + R[i, 2] * q[2] + t[i] for i in range(3))
-        az, d = np.arctan2(py, px), np.sqrt(px * px + py * py)
+            q = [np.where(valid, np.ascontiguousarray(pts[:, i]), np.float32(np.nan)) for i in range(3)]
+            px, py, pz = (R[i, 0] * q[0] + R[i, 1] * q[1] + R[i, 2] * q[2] + t[i] for i in range(3))
+            az, d = np.arctan2(py, px), np.sqrt(px * px + py * py)
         return self._detect(d, az, pz, valid, no_return, self._directions(R), t, camera_height, ground_normal)
 
     # ---------------------------------------------------------------- core
@@ -271,8 +277,9 @@ class ObstacleDetector:
         cfg, lay = self.config, self.layout
         nb, nd, res = lay.count, self.n_cells, cfg.distance_resolution
         warnings = []
-        beam = np.rint((az - np.float32(lay.angle_min)) * np.float32(1.0 / lay.angle_increment))
-        use = valid & (beam >= 0) & (beam < nb) & (d >= cfg.range_min) & (d < cfg.range_max)
+        with np.errstate(invalid="ignore", over="ignore"):
+            beam = (az - np.float32(lay.angle_min)) * np.float32(1.0 / lay.angle_increment) + np.float32(0.5)
+            use = valid & (beam >= 0) & (beam < nb) & (d >= cfg.range_min) & (d < cfg.range_max)
         n_valid, n_used = int(np.count_nonzero(valid)), int(np.count_nonzero(use))
         inf = np.full(nb, np.inf, dtype=np.float32)
         if n_used == 0:
@@ -282,9 +289,9 @@ class ObstacleDetector:
                                 n_valid, 0, warnings)
         # Counting sort: cell id = beam * nd + distance cell, so sorted cell ids are "group by beam, sort by
         # distance". Unused pixels go to a dump cell past the end.
-        bi = np.where(use, beam, np.float32(0.0)).astype(np.int32)
-        di = np.where(use, d * np.float32(1.0 / res), np.float32(0.0)).astype(np.int32)
-        cell = np.where(use, bi * nd + di, self._dump)
+        with np.errstate(invalid="ignore", over="ignore"):       # garbage in unused pixels is masked out
+            cell = np.where(use, beam.astype(np.int32) * nd + (d * np.float32(1.0 / res)).astype(np.int32),
+                            self._dump)
         ncell = self._dump + 1
         cnt = np.bincount(cell, minlength=ncell)[:-1]
         nz = np.flatnonzero(cnt)                          # non-empty cells in (beam, distance) order
@@ -340,9 +347,12 @@ class ObstacleDetector:
             gap = dc[1:] - dp
             near = same & (dp <= cfg.max_obstacle_dist)
             hole = near & (gap > cfg.min_hole_diameter)          # a) the original hike test
+            if not cfg.enable_hike_test:
+                hole[:] = False
             if cfg.enable_depression_test:                        # b) gap, then a return below ground level
                 zmin = np.full(ncell, np.inf, dtype=np.float32)
-                np.minimum.at(zmin, cell, h)
+                with np.errstate(invalid="ignore"):
+                    np.minimum.at(zmin, cell, h)
                 zlo = zmin[nz]
                 cand = np.flatnonzero(near & (gap >= cfg.min_hole_gap)
                                       & (zlo[1:] < zc[:-1] + cfg.hole_reference_window))
@@ -376,7 +386,7 @@ class ObstacleDetector:
                     hole[cand[wall]] = True
             if np.any(hole):
                 np.minimum.at(hike, bm[:-1][hole], dp[hole].astype(np.float32))
-        if cfg.enable_vanish_test and np.any(no_return):          # c) expected ground, no return
+        if cfg.enable_vanish_test and no_return is not None and np.any(no_return):          # c) expected ground, no return
             hike = np.minimum(hike, self._vanish(no_return, dirs, t, camera_height, ground_normal, bm, dc))
 
         hike = np.where(np.isfinite(hike), np.maximum(hike, np.float32(cfg.range_min)), np.inf)
@@ -396,7 +406,7 @@ class ObstacleDetector:
         if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) < 1e-9 or not np.isfinite(H):
             raise ValueError(f"bad ground plane: normal {ground_normal!r}, camera_height {camera_height!r}")
         n = (n / np.linalg.norm(n)).astype(np.float32)
-        dd = dirs[:, np.flatnonzero(no_return)]
+        dd = dirs[:, np.flatnonzero(no_return & (dirs[2] < -1e-6))]   # only rays that can meet the level plane
         # The ray must meet both the rover's own ground plane and the level plane at the same height within
         # range (g = the farther of the two), so neither a rover pitched up on a rock nor one facing down a
         # slope expects returns from rays that could legitimately pass over the terrain.

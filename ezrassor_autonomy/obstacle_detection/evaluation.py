@@ -7,8 +7,9 @@ Classes: "rock" = boulder or box standing at least `min_rock_height` above the g
 pit ("hole") at least `min_hole_depth` deep; everything else (small rocks, craters, shallow pits) is "minor": it
 counts neither for recall nor as a false positive when a beam lands on it.
 An obstacle is *visible* in a frame when its near edge lies within [near_dist, max_dist - margin] of the camera,
-its centre is inside the scan's angular span, and at least `min_pixels` depth pixels actually see it (rock: points
-above the ground within its footprint; hole: points below the surface inside it), so occluded ones are skipped.
+its centre is inside the scan's angular span, at least `min_pixels` depth pixels actually see it (rock: points
+above the ground within its footprint; hole: points below the surface inside it), and its footprint is the first
+one on at least `min_beams` beams (a scan keeps one range per beam, so one behind another cannot be reported).
 It is *detected* when a beam reports a range <= max_dist + margin whose point lies within its footprint radius
 + margin. A *false-positive beam* reports a range <= max_dist whose point is near no obstacle at all (any class)
 and where the true terrain is not steeper than max_angle.
@@ -40,6 +41,22 @@ def obstacle_class(ob, height_at, min_rock_height=0.15, min_hole_depth=0.3):
     return "minor", float(ob.depth or 0.0)
 
 
+def first_footprint_hit(world_angles, origin_xy, centres, radii):
+    """Index of the first footprint circle each ray (from origin_xy at world_angles) enters; -1 for none."""
+    if len(centres) == 0:
+        return np.full(len(world_angles), -1)
+    dx, dy = np.cos(world_angles)[:, None], np.sin(world_angles)[:, None]
+    px, py = origin_xy[0] - centres[None, :, 0], origin_xy[1] - centres[None, :, 1]
+    b = px * dx + py * dy
+    c = px * px + py * py - radii[None, :] ** 2
+    disc = b * b - c
+    t = np.where(disc >= 0, -b - np.sqrt(np.maximum(disc, 0.0)), np.inf)
+    t = np.where((t < 0) & (disc >= 0) & (c <= 0), 0.0, t)        # origin inside a footprint
+    t = np.where(t < 0, np.inf, t)
+    k = np.argmin(t, axis=1)
+    return np.where(np.isfinite(t[np.arange(len(k)), k]), k, -1)
+
+
 def depth_to_world(depth, K, T_world_optical):
     """(N, 3) world points of the valid pixels of a z-depth image."""
     h, w = depth.shape
@@ -52,7 +69,7 @@ def depth_to_world(depth, K, T_world_optical):
 
 def evaluate_frame(scans, angles, depth, K, T_world_optical, heading, obstacles, height_at, max_dist=4.0,
                    margin=0.3, near_dist=0.8, min_rock_height=0.15, min_hole_depth=0.3, min_pixels=30,
-                   max_angle_deg=45.0, angle_span=None):
+                   max_angle_deg=45.0, angle_span=None, min_beams=2):
     """Score several scans of one frame. scans: {name: ranges (N,)} over the same `angles`.
     Returns {name: counts} with rock_visible, rock_detected, hole_visible, hole_detected, fp_beams, beams."""
     cam = np.asarray(T_world_optical)[:3, 3]
@@ -80,6 +97,12 @@ def evaluate_frame(scans, angles, depth, K, T_world_optical, heading, obstacles,
         records.append((cls, c, r, visible))
     centres = np.array([rc[1] for rc in records]) if records else np.zeros((0, 2))
     radii = np.array([rc[2] for rc in records]) if records else np.zeros(0)
+    # A laser scan holds one range per beam: an obstacle hidden (in the scan) behind a nearer one cannot be
+    # reported. Count it only if it is the first footprint hit on at least `min_beams` beams.
+    first = first_footprint_hit(angles + heading, cam[:2], centres, radii)
+    for k, rec in enumerate(records):
+        if rec[3] and np.count_nonzero(first == k) < min_beams:
+            records[k] = (rec[0], rec[1], rec[2], False)
     tan_max = math.tan(math.radians(max_angle_deg))
     out = {}
     for name, ranges in scans.items():

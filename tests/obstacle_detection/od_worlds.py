@@ -13,7 +13,8 @@ from ezrassor_sim_bullet.terrain_gen import (WorldSpec, add_hole, fractal_noise,
                                              regolith_texture)
 
 
-def hazard_field(seed, size_m=20.0, cell_m=0.1, n_boulders=28, n_holes=5, undulation_m=0.06, clear_m=1.2):
+def hazard_field(seed, size_m=16.0, cell_m=0.1, n_boulders=40, n_holes=6, undulation_m=0.06, clear_m=1.2,
+                 place_radius=4.5):
     rng = np.random.default_rng(seed)
     n = int(round(size_m / cell_m)) + 1
     origin = (-(n - 1) * cell_m / 2.0, -(n - 1) * cell_m / 2.0)
@@ -24,16 +25,20 @@ def hazard_field(seed, size_m=20.0, cell_m=0.1, n_boulders=28, n_holes=5, undula
     def free(c, r):
         return np.hypot(*c) > clear_m + r and all(np.hypot(*(c - q)) > r + s + 0.4 for q, s in placed)
 
+    def draw():
+        a, d = rng.uniform(-math.pi, math.pi), place_radius * math.sqrt(rng.uniform(0.05, 1.0))
+        return np.array([d * math.cos(a), d * math.sin(a)])
+
     for r in rng.uniform(0.4, 1.0, n_holes):
         for _ in range(50):
-            c = rng.uniform(-6.0, 6.0, 2)
+            c = draw()
             if free(c, r):
                 obstacles.append(add_hole(h, cell_m, origin, c[0], c[1], r, rng.uniform(0.5, 1.0)))
                 placed.append((c, r))
                 break
     for r in power_law_sizes(rng, n_boulders, 0.1, 0.5, 1.5):
         for _ in range(50):
-            c = rng.uniform(-6.0, 6.0, 2)
+            c = draw()
             if free(c, r):
                 obstacles.append(make_boulder(rng, h, cell_m, origin, c[0], c[1], r, burial=0.2))
                 placed.append((c, r))
