@@ -71,7 +71,9 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--quick", action="store_true", help="20 m per seed instead of the full course")
-    args = ap.parse_args()
+    # under bench/run.py (runpy) sys.argv belongs to run.py: use the defaults then
+    own = os.path.basename(sys.argv[0]) == os.path.basename(__file__)
+    args = ap.parse_args(sys.argv[1:] if own else [])
     figures = {"seeds": len(args.seeds)}
     print("VO frames per second and per-frame error (course50 frames, 5 Hz, 0.4 m/s, depth noise 2 mm at 1 m):")
     vo_speed_and_accuracy(args.seeds[0], 40 if args.quick else 60, figures)

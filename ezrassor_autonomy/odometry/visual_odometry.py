@@ -413,8 +413,13 @@ class VisualOdometry:
         if self.prev_T_odom_base is not None:
             dt = stamp - self.prev_stamp
             d = np.linalg.inv(self.prev_T_odom_base) @ T_odom_base
-            twist[:3] = d[:3, 3] / dt
-            twist[3:] = log_so3(d[:3, :3]) / dt
+            rotvec = log_so3(d[:3, :3])
+            # the displacement is in the previous frame's axes; a constant body twist points along the frame
+            # half-way through the rotation, so rotate it back by half the turn (matters in turns: 0.1 rad per
+            # frame at 0.5 rad/s and 5 Hz would otherwise leak 2 cm/s of forward speed into vy)
+            R_half, _ = cv2.Rodrigues(-0.5 * rotvec)
+            twist[:3] = R_half @ d[:3, 3] / dt
+            twist[3:] = rotvec / dt
             twist_cov = 2.0 * cov_base / (dt * dt)
         self.T_odom_base = T_odom_base
         self.prev_T_odom_base = T_odom_base.copy()
