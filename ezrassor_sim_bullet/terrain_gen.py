@@ -353,8 +353,11 @@ def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_d
     return _finish(spec, rng, texture)
 
 
-def world_dem(seed=0, dem=None, path=None, cell_m=None, start=None, goal=None, max_cells=512, texture=True):
-    """A world from a DEM: `dem` is a terrain.dem.Dem (or pass `path` to load one). Centred on the origin.
+def world_dem(seed=0, dem=None, path=None, cell_m=None, start=None, goal=None, max_cells=512, texture=True,
+              height_scale=None, height_offset=None, height_range=None):
+    """A world from a DEM: `dem` is a terrain.dem.Dem (or pass `path` to load one, with the optional
+    terrain.dem.load_dem overrides cell_m / height_scale / height_offset / height_range, e.g. for a Gazebo-style
+    8-bit heightmap). Centred on the origin, heights relative to the median.
 
     Grids larger than max_cells per side are decimated (the heightfield's triangle count drives render cost).
     """
@@ -363,7 +366,8 @@ def world_dem(seed=0, dem=None, path=None, cell_m=None, start=None, goal=None, m
     if dem is None:
         if path is None:
             raise ValueError("world 'dem' needs dem= or path=")
-        dem = demio.load_dem(path, cell_m=cell_m)
+        dem = demio.load_dem(path, cell_m=cell_m, height_scale=height_scale, height_offset=height_offset,
+                             height_range=height_range)
     h = np.asarray(dem.heights, dtype=np.float64)
     if not np.all(np.isfinite(h)):
         h = np.where(np.isfinite(h), h, np.nanmin(h))

@@ -166,3 +166,18 @@ def test_contacts_with_obstacles_reported():
                 break
         assert hit and hit[0]["obstacle"] == 0
         assert sim.ground_truth().position[0] < box.x - box.size[0] / 2
+
+
+def test_side_slope_holds_when_gentle_and_slides_when_steep():
+    """Regolith friction: parked across 15 degrees the rover stays; across 30 degrees it slides downhill."""
+    moved = {}
+    for deg in (15.0, 30.0):
+        spec = make_world("slope", seed=0, slope_deg=deg, texture=False)
+        with Simulation(spec, SimConfig(renderer="tiny")) as sim:
+            sim.set_pose(-10.0, 0.0, math.pi / 2)       # facing +y, across the slope (it falls towards -x)
+            sim.step(0.5)
+            x0 = sim.ground_truth().position[0]
+            sim.step(4.0)
+            moved[deg] = sim.ground_truth().position[0] - x0
+    assert abs(moved[15.0]) < 0.02
+    assert moved[30.0] < -0.3                          # downhill is -x
