@@ -1,0 +1,151 @@
+"""Obstacle detection on PyBullet renders, scored against the scene generator's ground truth.
+
+Attitude comes from the simulator's ground-truth camera pose (the node takes it from the IMU the same way).
+Bounds were measured first (see the numbers in each test) and are asserted with a margin.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from ezrassor_autonomy.obstacle_detection.core import ObstacleConfig, ObstacleDetector
+from ezrassor_autonomy.obstacle_detection.evaluation import evaluate_frame, first_footprint_hit, rates, sum_counts
+
+pytestmark = pytest.mark.sim
+sim_world = pytest.importorskip("ezrassor_sim_bullet.world")
+from ezrassor_sim_bullet.terrain_gen import make_world  # noqa: E402
+from od_synthetic import footprint_range  # noqa: E402
+from od_worlds import frames, hazard_field  # noqa: E402
+
+CFG = ObstacleConfig.from_dict({"beam_count": 320})
+
+
+def render(spec, poses):
+    sim = sim_world.Simulation(spec, sim_world.SimConfig(renderer="egl"))
+    try:
+        return frames(sim, poses)
+    finally:
+        sim.close()
+
+
+def detect(f, cfg=CFG):
+    det = ObstacleDetector(f.K, f.depth.shape[1], f.depth.shape[0], cfg)
+    return det, det.process(f.depth, f.T_level, f.camera_height, f.normal)
+
+
+def beam_min(det, f, fn):
+    """Ground truth over each beam's angular width (nearest of the centre and both edge rays)."""
+    a, half = det.layout.angles() + f.heading, det.layout.angle_increment / 2
+    return np.minimum.reduce([fn(a + e) for e in (-half, 0.0, half)])
+
+
+def circle_range(angles, origin, cx, cy, r):
+    px, py = origin[0] - cx, origin[1] - cy
+    b = px * np.cos(angles) + py * np.sin(angles)
+    disc = b * b - (px * px + py * py - r * r)
+    t = -b - np.sqrt(np.maximum(disc, 0.0))
+    return np.where((disc > 0) & (t > 0), t, np.inf)
+
+
+@pytest.fixture(scope="module")
+def box_hole():
+    spec = make_world("box_hole", seed=0)
+    return spec, render(spec, [(0.0, 0.0, 0.0), (0.5, 0.3, 0.15)])
+
+
+def test_box_hole_box_face_and_hole_rim(box_hole):
+    spec, fs = box_hole
+    box = spec.obstacles_of("box")[0]
+    hole = spec.obstacles_of("hole")[0]
+    rect = (box.x - box.size[0] / 2, box.x + box.size[0] / 2, box.y - box.size[1] / 2, box.y + box.size[1] / 2)
+    for f in fs:
+        det, r = detect(f)
+        gt_box = beam_min(det, f, lambda a: footprint_range(a, f.cam_xy, rect))
+        span = np.flatnonzero(np.isfinite(gt_box))
+        inner = span[1:-1]
+        assert inner.size > 40
+        err = r.slope[inner] - gt_box[inner]
+        # measured: |err| <= 0.054 m on the edge beams, median -0.018 m (conservative cell edge)
+        assert np.all(np.abs(err) <= 0.05), err
+        assert np.all(r.combined[inner] <= r.slope[inner])
+        gt_hole = beam_min(det, f, lambda a: circle_range(a, f.cam_xy, hole.x, hole.y, hole.radius))
+        hspan = np.isfinite(gt_hole)
+        e = r.hike[hspan] - gt_hole[hspan]
+        found = (e >= -0.25) & (e <= 0.10)
+        # measured: near rim found on 94 % of the hole's beams (the original's rule: on none of them)
+        assert found.mean() >= 0.8, found.mean()
+        assert np.all(e[np.isfinite(e)] <= 0.10)                 # never beyond the near rim
+        # nothing within range away from the two obstacles (2 beams of margin at the shadowed edges)
+        clear = np.ones(det.layout.count, bool)
+        for idx in (span, np.flatnonzero(hspan)):
+            clear[max(idx[0] - 2, 0):idx[-1] + 3] = False
+        assert not np.any(r.combined[clear] <= 4.0), np.flatnonzero(clear & (r.combined <= 4.0))
+
+
+def test_box_hole_original_hike_rule_misses_the_hole(box_hole):
+    spec, fs = box_hole
+    hole = spec.obstacles_of("hole")[0]
+    cfg = ObstacleConfig.from_dict({"beam_count": 320, "enable_depression_test": False,
+                                    "enable_vanish_test": False})
+    det, r = detect(fs[0], cfg)
+    gt_hole = beam_min(det, fs[0], lambda a: circle_range(a, fs[0].cam_xy, hole.x, hole.y, hole.radius))
+    hspan = np.isfinite(gt_hole)
+    assert not np.any(np.isfinite(r.hike[hspan]))
+
+
+@pytest.mark.parametrize("world, kwargs, poses", [
+    ("flat", {}, [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0, math.radians(10.0)), (0.0, 0.0, 1.0, math.radians(-10.0))]),
+    ("slope", {"slope_deg": 10.0}, [(-10.0, 0.0, 0.0), (10.0, 0.0, math.pi)]),
+    ("slope", {"slope_deg": 15.0}, [(-10.0, 0.0, 0.0), (10.0, 0.0, math.pi)]),
+], ids=["flat_and_pitched10", "slope10_up_down", "slope15_up_down"])
+def test_traversable_ground_has_no_obstacle_within_range(world, kwargs, poses):
+    spec = make_world(world, seed=0, **kwargs)
+    for f in render(spec, poses):
+        det, r = detect(f)
+        assert r.n_used > 50000
+        assert not np.any(r.combined <= 4.0), (f.yaw, np.flatnonzero(r.combined <= 4.0))
+
+
+def test_moon_regolith_false_positive_rate():
+    spec = make_world("moon", seed=3)
+    yaws = spec.start[2] + np.linspace(0.0, 2 * math.pi, 8, endpoint=False)
+    fs = render(spec, [(spec.start[0], spec.start[1], y) for y in yaws])
+    no_hike = ObstacleConfig.from_dict({"beam_count": 320, "enable_hike_test": False})
+    per_frame = []
+    for f in fs:
+        det, r = detect(f)
+        _, r2 = detect(f, no_hike)
+        per_frame.append(evaluate_frame({"combined": r.combined, "ours_without_hike": r2.combined},
+                                        det.layout.angles(), f.depth, f.K, f.T_world_optical, f.heading,
+                                        spec.obstacles, spec.height_at,
+                                        angle_span=(det.layout.angle_min, det.layout.angle_max)))
+    total = sum_counts(per_frame)
+    # measured: 0.0 % of beams without the original's 3 m hike test (slope, depression and vanish tests),
+    # 9.4 % with it (long shadows behind crests of the 0.35 m-rms rolling terrain count as "holes" there)
+    assert rates(total["ours_without_hike"])["fp_beam_rate"] <= 0.01
+    assert rates(total["combined"])["fp_beam_rate"] <= 0.15
+
+
+def test_hazard_field_recall():
+    per_frame = []
+    for seed in (1, 3):
+        spec = hazard_field(seed)
+        yaws = np.linspace(0.0, 2 * math.pi, 6, endpoint=False)
+        for f in render(spec, [(0.0, 0.0, y) for y in yaws]):
+            det, r = detect(f)
+            per_frame.append(evaluate_frame({"combined": r.combined}, det.layout.angles(), f.depth, f.K,
+                                            f.T_world_optical, f.heading, spec.obstacles, spec.height_at,
+                                            angle_span=(det.layout.angle_min, det.layout.angle_max)))
+    res = rates(sum_counts(per_frame)["combined"])
+    assert res["rocks_visible"] >= 15 and res["holes_visible"] >= 6, res
+    # measured over 3 seeds x 8 views: rock recall 0.92-1.0 (rocks >= 0.15 m high, near edge 0.8-3.7 m),
+    # hole recall 1.0, false-positive beams <= 0.1 %
+    assert res["rock_recall"] >= 0.85, res
+    assert res["hole_recall"] >= 0.9, res
+    assert res["fp_beam_rate"] <= 0.01, res
+
+
+def test_first_footprint_hit():
+    centres = np.array([[2.0, 0.0], [4.0, 0.0]])
+    k = first_footprint_hit(np.array([0.0, math.pi / 2]), (0.0, 0.0), centres, np.array([0.5, 1.0]))
+    assert list(k) == [0, -1]
