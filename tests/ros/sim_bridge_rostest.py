@@ -77,6 +77,14 @@ class SimBridgeTopics(unittest.TestCase):
         self.assertEqual(last["depth/image_raw"].header.frame_id, "depth_camera_optical_frame")
         self.assertTrue(np.isnan(depth[0]).all())                       # sky
         self.assertAlmostEqual(float(np.nanmax(depth[-1])), 0.654, delta=0.02)   # ground 0.53 m below the lens
+        # organised cloud (stride 2) in the optical frame: z equals the depth image at the same pixels
+        cloud = rc.pointcloud2_to_xyz(last["depth/points"], keep_organised=True)
+        self.assertEqual(cloud.shape, ((h + 1) // 2, (w + 1) // 2, 3))
+        self.assertEqual(last["depth/points"].header.frame_id, "depth_camera_optical_frame")
+        z = cloud[..., 2]
+        fin = np.isfinite(z)
+        self.assertGreater(fin.mean(), 0.3)
+        self.assertAlmostEqual(float(np.nanmax(z[-1])), 0.654, delta=0.02)
         imu = rc.imu_to_numpy(last["imu"])
         self.assertAlmostEqual(imu["linear_acceleration"][2], 1.62, delta=0.25)
         js = last["joint_states"]
