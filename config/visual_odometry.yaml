@@ -32,7 +32,7 @@ min_inlier_ratio: 0.3
 # New keyframe when fewer than this many features are still tracked, or the camera moved this far / turned
 # this much since the keyframe. Between keyframes motion is measured against the keyframe: no drift at rest.
 keyframe_min_tracked: 120
-keyframe_distance: 0.25
+keyframe_distance: 0.15
 keyframe_angle_deg: 10.0
 # Covariance model: pixel noise (px), and floors of the per-frame translation (m) / rotation (rad) sigma.
 pixel_sigma: 0.7

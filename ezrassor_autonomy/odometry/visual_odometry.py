@@ -47,7 +47,7 @@ class VoParams:
     min_inliers: int = 25              # fewer: failure
     min_inlier_ratio: float = 0.3
     keyframe_min_tracked: int = 120    # track fewer than this: next frame is a keyframe
-    keyframe_distance: float = 0.25    # m since keyframe
+    keyframe_distance: float = 0.15    # m since keyframe
     keyframe_angle_deg: float = 10.0   # deg since keyframe
     pixel_sigma: float = 0.7           # px, used for the covariance
     min_translation_sigma: float = 0.003   # m, covariance floor per frame
