@@ -208,6 +208,7 @@ class RegolithSlip:
         self.max_slip = float(max_slip)
         self.tau = float(time_constant)
         self.enabled = bool(enabled)
+        self.looseness = 1.0      # multiplies K: loose ground shears further for the same traction
         self.ratio = [0.0] * 4
 
     def reset(self):
@@ -233,9 +234,10 @@ class RegolithSlip:
         if not self.enabled:
             return [0.0] * 4
         out = []
+        k_over_l = self.K * self.looseness / self.L
         for r in self.ratio:
             x = min(max(r / self.cmax, 0.0), 0.999)
-            out.append(min(max(-(self.K / self.L) * math.log1p(-x), 0.0), self.max_slip))
+            out.append(min(max(-k_over_l * math.log1p(-x), 0.0), self.max_slip))
         return out
 
     def slip(self):

@@ -58,6 +58,8 @@ class WorldSpec:
     goal: tuple = None
     texture: np.ndarray = None   # uint8 [th, tw, 3] albedo; texture row r <-> y (row 0 at origin_y), col <-> x
     friction: float = 1.0        # terrain friction coefficient (multiplied by the wheel's in Bullet)
+    soil: np.ndarray = None      # float32 [ny, nx] regolith looseness (x the soil shear modulus; 1 = nominal,
+                                 #   > 1 = loose, more slip); None = uniform 1
 
     @property
     def shape(self):
@@ -79,6 +81,12 @@ class WorldSpec:
     def height_at(self, x, y):
         """Bilinear terrain height at world (x, y) (scalars or arrays); clamped at the grid border."""
         return bilinear(self.heights, self.cell_m, self.origin_xy, x, y)
+
+    def soil_at(self, x, y):
+        """Regolith looseness at (x, y) (1 where no soil map)."""
+        if self.soil is None:
+            return 1.0 if np.isscalar(x) else np.ones(np.broadcast(x, y).shape)
+        return bilinear(self.soil, self.cell_m, self.origin_xy, x, y)
 
     def obstacles_of(self, kind):
         return [o for o in self.obstacles if o.kind == kind]
@@ -250,6 +258,24 @@ def regolith_texture(spec, rng, px_per_m=None, max_px=2048, sun_az_deg=135.0, su
 # ----------------------------------------------------------------------------------------------------------
 # Named worlds
 
+def loose_soil_map(spec, rng, patchiness=0.3, crater_looseness=1.5):
+    """Looseness grid: seeded patches (+-patchiness) and loose, fresh regolith in and around craters."""
+    ny, nx = spec.heights.shape
+    soil = 1.0 + patchiness * fractal_noise(rng, (ny, nx), spec.cell_m, beta=2.0, lmin=1.0, lmax=15.0)
+    xs, ys = spec.grid_xy()
+    for o in spec.obstacles:
+        if o.kind != "crater":
+            continue
+        reach = 1.3 * o.radius
+        c = spec.cell_m
+        i0, i1 = max(0, int((o.x - reach - xs[0]) / c)), min(nx, int((o.x + reach - xs[0]) / c) + 2)
+        j0, j1 = max(0, int((o.y - reach - ys[0]) / c)), min(ny, int((o.y + reach - ys[0]) / c) + 2)
+        if i0 < i1 and j0 < j1:
+            r = np.hypot(xs[None, i0:i1] - o.x, ys[j0:j1, None] - o.y) / reach
+            soil[j0:j1, i0:i1] += crater_looseness * np.clip(1.0 - r ** 2, 0.0, 1.0)
+    return np.clip(soil, 0.5, None).astype(np.float32)
+
+
 def _finish(spec, rng, texture=True):
     spec.heights = spec.heights.astype(np.float32)
     if texture:
@@ -294,7 +320,8 @@ def world_box_hole(seed=0, size_m=20.0, cell_m=0.05, box_size=(0.8, 0.8, 0.8), b
 def world_course50(seed=0, cell_m=0.2, texture=True):
     """~50 m straight course along +x: start (-25, 0), goal (25, 0), a 1 m boulder and a 3 m crater between.
 
-    Gentle seeded undulation (0.08 m rms, wavelengths 4-30 m) and a few small craters away from the line.
+    Gentle seeded undulation (0.08 m rms, wavelengths 4-30 m) and a few small craters away from the line;
+    loose regolith patches and looser soil in the craters (spec.soil).
     """
     rng = np.random.default_rng(seed)
     nx, ny, origin = _grid(64.0, 24.0, cell_m)
@@ -305,6 +332,7 @@ def world_course50(seed=0, cell_m=0.2, texture=True):
     obstacles.append(add_crater(h, cell_m, origin, 10.0, -0.3, 3.0, 0.9, 0.2))
     obstacles.append(make_boulder(rng, h, cell_m, origin, -6.0, 0.3, 1.0, burial=0.25))
     spec = WorldSpec("course50", seed, h, cell_m, origin, obstacles, start=(-25.0, 0.0, 0.0), goal=(25.0, 0.0))
+    spec.soil = loose_soil_map(spec, rng)
     return _finish(spec, rng, texture)
 
 
@@ -315,7 +343,8 @@ def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_d
     Craters: cumulative size-frequency N(>r) ~ r^-2 (equilibrium population) for r in [0.5, size/8] m,
     crater_density per m^2, depth/diameter 0.1-0.2, rim height 0.02-0.04 D. Boulders: N(>r) ~ r^-2.5 for
     r in [0.1, 0.7] m, boulder_density per m^2, partly buried. Nothing within start_clear_m of the start
-    (the centre) or the goal (15-25 m away in big worlds, seeded direction).
+    (the centre) or the goal (15-25 m away in big worlds, seeded direction). Soil looseness map: seeded
+    patches, loose regolith in and around craters (more wheel slip there).
     """
     rng = np.random.default_rng(seed)
     nx, ny, origin = _grid(size_m, size_m, cell_m)
@@ -350,6 +379,7 @@ def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_d
             continue
         obstacles.append(make_boulder(rng, h, cell_m, origin, c[0], c[1], r))
     spec = WorldSpec("moon", seed, h, cell_m, origin, obstacles, start=start, goal=goal)
+    spec.soil = loose_soil_map(spec, rng)
     return _finish(spec, rng, texture)
 
 

@@ -277,6 +277,9 @@ class Simulation:
         vel, torque = be.wheel_rates_torques()
         if self.slip.enabled:
             self.slip.update(dt, torque, be.wheel_normal_forces(), c.wheel_radius, enc_target)
+            if self.spec.soil is not None and self.steps % 12 == 0:     # soil under the rover, every ~0.1 s
+                pos = be.base_state()[0]
+                self.slip.looseness = float(self.spec.soil_at(float(pos[0]), float(pos[1])))
         # the encoder turns with the wheel; the ground under it moved only (1 - s) of that
         enc = [vel[k] / (1.0 - s[k]) for k in range(4)]
         self._slip_now = self.slip.slip_list()

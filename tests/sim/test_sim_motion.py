@@ -181,3 +181,21 @@ def test_side_slope_holds_when_gentle_and_slides_when_steep():
             moved[deg] = sim.ground_truth().position[0] - x0
     assert abs(moved[15.0]) < 0.02
     assert moved[30.0] < -0.3                          # downhill is -x
+
+
+def test_loose_soil_slips_more():
+    """A soil map with 3x looser regolith: the same drive on the flat slips (odometry over-reads) more."""
+    over = {}
+    for loose in (1.0, 3.0):
+        spec = make_world("flat", seed=0, texture=False)
+        spec.soil = np.full(spec.heights.shape, loose, np.float32)
+        with Simulation(spec, SimConfig(renderer="tiny")) as sim:
+            sim.step(0.5)
+            g0, o0 = sim.ground_truth(), sim.read_wheel_odometry()
+            drive(sim, 0.3, 0.0, 6.0)
+            g1, o1 = sim.ground_truth(), sim.read_wheel_odometry()
+        over[loose] = (o1.distance - o0.distance) / np.linalg.norm(g1.position - g0.position) - 1.0
+    assert over[3.0] > 2.0 * over[1.0] > 0.0
+    moon = make_world("moon", seed=0, texture=False)
+    crater = max(moon.obstacles_of("crater"), key=lambda o: o.radius)
+    assert moon.soil_at(crater.x, crater.y) > moon.soil_at(*moon.start[:2]) + 0.5
