@@ -138,11 +138,14 @@ class Simulation:
         self.dt = self.backend.time_step
         self.backend.add_terrain(spec.heights, spec.cell_m, spec.origin_xy, spec.texture, spec.friction)
         self.obstacle_handles = []
-        for o in spec.obstacles:
+        self._physical = []          # spec.obstacles index of each body added (craters/holes are terrain)
+        for k, o in enumerate(spec.obstacles):
             if o.kind == "box":
                 self.obstacle_handles.append(self.backend.add_box((o.x, o.y, o.z), o.size, o.yaw))
+                self._physical.append(k)
             elif o.kind == "boulder":
                 self.obstacle_handles.append(self.backend.add_convex((o.x, o.y, o.z), o.vertices, o.yaw))
+                self._physical.append(k)
         self.backend.load_rover(sim_urdf_text(c.urdf_path, sphere_wheels=c.sphere_wheels), {
             "wheel_friction": c.wheel_friction, "wheel_anisotropy": c.wheel_anisotropy,
             "contact_stiffness": c.contact_stiffness, "contact_damping": c.contact_damping})
@@ -357,7 +360,15 @@ class Simulation:
         return z if pixels is not None else z.reshape(c.camera_height, c.camera_width)
 
     def body_contacts_with_obstacles(self):
-        return self.backend.obstacle_contacts()
+        """Contacts of rover links with box/boulder bodies: dicts of link, obstacle (index into
+        spec.obstacles), kind, position (world), normal_force (N)."""
+        out = []
+        for c in self.backend.obstacle_contacts():
+            c = dict(c)
+            c["obstacle"] = self._physical[c["obstacle"]]
+            c["kind"] = self.spec.obstacles[c["obstacle"]].kind
+            out.append(c)
+        return out
 
     def close(self):
         self.backend.close()

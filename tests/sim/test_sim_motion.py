@@ -164,7 +164,7 @@ def test_contacts_with_obstacles_reported():
             hit = sim.body_contacts_with_obstacles()
             if hit:
                 break
-        assert hit and hit[0]["obstacle"] == 0
+        assert hit and spec.obstacles[hit[0]["obstacle"]] is box and hit[0]["kind"] == "box"
         assert sim.ground_truth().position[0] < box.x - box.size[0] / 2
 
 
