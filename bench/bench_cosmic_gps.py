@@ -110,6 +110,7 @@ def main():
     n_blind = int(sys.argv[2]) if len(sys.argv) > 2 else 20
     rng = np.random.default_rng(2026)
     cfg = solver.SolverConfig(tilt_sigma_deg=0.0)
+    cfg_tilt = solver.SolverConfig(tilt_sigma_deg=0.015)   # the tilt-sensor error enters the reported covariance
     peer = load_peer()
     rows = []
     # warm-up (catalogue, reference graphs, astropy) so timings are steady-state per image
@@ -139,11 +140,13 @@ def main():
         row["ok"] = fx.valid
         row["err"] = float(sky.great_circle_km(lat, lon, fx.lat_deg, fx.lon_deg, R)) if fx.valid else np.nan
         row["est_lat"], row["est_lon"] = fx.lat_deg, fx.lon_deg
+        row["sig"] = fx.error_m / 1e3
         noisy_up = perturb(tr.up_cam, float(rng.uniform(0.01, 0.02)), rng)
         t0 = time.perf_counter()
-        fn = solver.solve(img, t, cam, body, noisy_up, cfg)
+        fn = solver.solve(img, t, cam, body, noisy_up, cfg_tilt)
         row["ms_tilt"] = (time.perf_counter() - t0) * 1e3
         row["ok_tilt"] = fn.valid
+        row["sig_tilt"] = fn.error_m / 1e3
         row["err_tilt"] = float(sky.great_circle_km(lat, lon, fn.lat_deg, fn.lon_deg, R)) if fn.valid else np.nan
         if peer is not None and body == "earth":
             pr, pms = peer_solve(peer, img, cam, tr.up_cam, fov, tr.frame)
@@ -205,6 +208,12 @@ def main():
     fig["ours_moon_median_cpu_ms"] = round(float(np.median(col("cpu_ms", lambda r: r["body"] == "moon"))), 2)
     if peer is not None:
         fig["peer_earth_median_cpu_ms"] = round(float(np.nanmedian(col("peer_cpu_ms", lambda r: "peer_ok" in r))), 2)
+    # honesty of the reported 1-sigma radius sqrt(trace(cov)): share of errors inside 2 x that radius
+    for key, e, sg in (("ours_error_within_2sigma_pct", "err", "sig"),
+                       ("ours_tilt_sensor_error_within_2sigma_pct", "err_tilt", "sig_tilt")):
+        ee, ss = col(e), col(sg)
+        m = np.isfinite(ee) & np.isfinite(ss)
+        fig[key] = round(100.0 * float(np.mean(ee[m] <= 2.0 * ss[m])), 1) if m.any() else float("nan")
     fig["load_average_1min"] = round(os.getloadavg()[0], 2)
     fig["images_lt6_stars"] = int((col("n_view") < 6).sum())
     fig["peer"] = "cedar-solve 0.5.1" if peer is not None else "unavailable"

@@ -34,7 +34,7 @@ def _chord(theta):
     return 2.0 * np.sin(np.asarray(theta) / 2.0)
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=64)
 def pair_table(mag_limit, max_sep_deg, path=DEFAULT_BSC_PATH):
     """The cached reference graph of stars with V <= mag_limit and edges shorter than max_sep_deg."""
     cat = load_bsc(path)
@@ -47,7 +47,7 @@ def pair_table(mag_limit, max_sep_deg, path=DEFAULT_BSC_PATH):
     return PairTable(n, sep[order], pairs[order, 0].astype(np.int32), pairs[order, 1].astype(np.int32))
 
 
-@functools.lru_cache(maxsize=16)
+@functools.lru_cache(maxsize=64)
 def catalog_tree(mag_limit, path=DEFAULT_BSC_PATH):
     cat = load_bsc(path)
     n = cat.brighter_than(mag_limit)

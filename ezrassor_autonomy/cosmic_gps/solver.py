@@ -40,7 +40,7 @@ class SolverConfig:
     fov_blind_min_deg: float = 10.0
     fov_blind_max_deg: float = 45.0
     fov_blind_step: float = 0.03
-    fov_blind_n_bright: int = 6
+    fov_blind_n_bright: int = 5
     catalog_path: str = DEFAULT_BSC_PATH
 
     @classmethod
@@ -146,12 +146,17 @@ def solve(image, t, camera, body="earth", up_cam=None, config=None, ut1_utc=None
             hyps.append(f)
             f *= 1.0 + 2.0 * cfg.fov_blind_step
         ident = None
-        for fov in hyps:
-            cam = Camera.from_fov(camera.width, camera.height, fov, cx=camera.cx, cy=camera.cy,
-                                  k1=camera.k1, k2=camera.k2)
-            ident = _identify(det, cam, cfg, rel_tol=cfg.fov_blind_step, n_bright=cfg.fov_blind_n_bright)
+        # pass 1: triangles of the fov_blind_n_bright brightest stars (fast); pass 2, only if that fails (e.g.
+        # bright false stars among them): the n_bright brightest
+        for nb in sorted({cfg.fov_blind_n_bright, max(cfg.n_bright, cfg.fov_blind_n_bright)}):
+            for fov in hyps:
+                cam = Camera.from_fov(camera.width, camera.height, fov, cx=camera.cx, cy=camera.cy,
+                                      k1=camera.k1, k2=camera.k2)
+                ident = _identify(det, cam, cfg, rel_tol=cfg.fov_blind_step, n_bright=nb)
+                if ident is not None:
+                    cam = cam.with_focal(cam.fx / ident.scale)
+                    break
             if ident is not None:
-                cam = cam.with_focal(cam.fx / ident.scale)
                 break
         if ident is None:
             return Fix(False, body, f"no match in FOV-blind mode ({n_det} stars found)", detected=n_det, tilt_deg=tilt)

@@ -26,3 +26,22 @@ def test_cli_too_few_stars(tmp_path, capsys):
     cv2.imwrite(path, np.random.default_rng(0).normal(40, 4, (480, 640)).clip(0).astype(np.uint16))
     assert cli.main(["solve", path, "--time", "2026-08-01T12:00:00Z", "--fov", "20"]) == 2
     assert "too few stars" in capsys.readouterr().err
+
+
+def test_node_vertical_from_imu_orientation_and_gravity():
+    """The node's attitude input: the vertical in the camera frame from an Imu orientation or its accelerometer."""
+    import math
+    from ezrassor_autonomy.geometry import quat_from_rpy
+    from ezrassor_autonomy.cosmic_gps.node import _BASE_FROM_OPTICAL_UP, up_in_camera
+    roll, pitch = math.radians(2.0), math.radians(-1.0)
+    q = quat_from_rpy(roll, pitch, math.radians(40.0))
+    up_o = up_in_camera({"orientation": q, "linear_acceleration": np.zeros(3)}, _BASE_FROM_OPTICAL_UP)
+    # tilt from the optical axis equals the rover's tilt, whatever the heading
+    tilt = math.degrees(math.acos(up_o[2]))
+    assert abs(tilt - math.degrees(math.acos(math.cos(roll) * math.cos(pitch)))) < 1e-9
+    # the accelerometer at rest measures +g along the body-frame up: same answer without an orientation
+    from ezrassor_autonomy.geometry import rotation_matrix
+    acc = rotation_matrix(q).T @ np.array([0.0, 0.0, 9.81])
+    up_a = up_in_camera({"orientation": None, "linear_acceleration": acc}, _BASE_FROM_OPTICAL_UP)
+    assert np.allclose(up_a, up_o, atol=1e-12)
+    assert up_in_camera({"orientation": None, "linear_acceleration": np.zeros(3)}, _BASE_FROM_OPTICAL_UP) is None
