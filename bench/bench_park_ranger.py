@@ -1,8 +1,9 @@
 """Benchmark park_ranger: localisation success on procedural lunar DEMs and the speed of one likelihood pass.
 
-Synthetic trials: a random start anywhere on the DEM (uniform prior over all cells), 10 updates ~2 m apart with 5 %
-odometry noise and a 2 deg heading error, synthetic local DEMs from the true pose (DEM heights + 3 cm noise,
-random points in the camera wedge 0.5-10 m ahead, 74 deg HFOV). Success = estimate within 2 m of the truth
+Synthetic trials: a random start anywhere on the DEM (uniform prior over all cells), 10 updates ~2 m apart,
+synthetic local DEMs from the true pose (DEM heights + noise, random points in the camera wedge 0.5-10 m ahead,
+74 deg HFOV). "nominal": 5 % odometry noise, 2 deg heading error, 3 cm height noise; "hard": 15 %, 8 deg, 20 cm
+and the 4th view taken somewhere else (an outlier). Success = estimate within 2 m of the truth
 after the 10th update. Simulator trials: the same on PyBullet depth frames (320x240) of a moon world with
 its boulders (bodies, not in the DEM). Baseline: a per-particle Python loop like the original (gather each particle's patch,
 two np.histogram calls, cv2.compareHist), timed on a subset of particles and scaled to the full DEM.
@@ -28,22 +29,27 @@ QUICK = os.environ.get("BENCH_QUICK") == "1"
 LIKELIHOODS = ("zncc", "residual", "hist")
 
 
-def trials(n_cells, cell_m, kind, n_trials):
-    hits, amb_wrong, confident_wrong, t_upd = 0, 0, 0, []
+CONDITIONS = {
+    # odometry noise share, heading error deg, view height noise m, outlier views (camera sees elsewhere)
+    "nominal": dict(odom_noise_frac=0.05, heading_err_deg=2.0, view_noise_m=0.03, bad_views=()),
+    "hard": dict(odom_noise_frac=0.15, heading_err_deg=8.0, view_noise_m=0.2, bad_views=(3,)),
+}
+
+
+def trials(n_cells, cell_m, kind, n_trials, condition="nominal"):
+    hits, confident_wrong, t_upd = 0, 0, []
     for t in range(n_trials):
         h, c, o = lunar_dem(1000 + t, n_cells, cell_m)
         pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind, seed=t))
         rng = np.random.default_rng(t)
         t0 = time.perf_counter()
-        ests, truth = run_trial(pr, h, c, o, rng, steps=10, odom_noise_frac=0.05, heading_err_deg=2.0)
+        ests, truth = run_trial(pr, h, c, o, rng, steps=10, **CONDITIONS[condition])
         t_upd.append((time.perf_counter() - t0) / 10.0)
         e = ests[-1]
         err = math.hypot(e.x - truth[-1, 0], e.y - truth[-1, 1])
         if err <= 2.0:
             hits += 1
-        elif e.ambiguous:
-            amb_wrong += 1
-        else:
+        elif not e.ambiguous:
             confident_wrong += 1
     return hits / n_trials, confident_wrong / n_trials, 1000.0 * float(np.median(t_upd))
 
@@ -161,18 +167,24 @@ def main():
     fig["sim_trials"] = n_sim
     n_small = 6 if QUICK else 20
     n_big = 3 if QUICK else 10
-    for kind in LIKELIHOODS:
-        for (n, c, nt) in ((129, 1.0, n_small), (129, 0.5, n_small), (257, 0.5, n_big), (257, 1.0, n_big)):
-            if kind == "hist" and n == 257:
-                nt = max(3, nt // 2)
-            share, wrong, ms = trials(n, c, kind, nt)
-            tag = f"{kind}_{n}_{str(c).replace('.', 'p')}m"
-            fig[f"{tag}_share_within_2m"] = round(share, 3)
-            fig[f"{tag}_confident_wrong_share"] = round(wrong, 3)
-            fig[f"{tag}_ms_per_update"] = round(ms, 1)
-            fig[f"{tag}_trials"] = nt
-            print(f"{tag}: {share:.0%} within 2 m, {wrong:.0%} confidently wrong, {ms:.1f} ms/update ({nt} trials)")
-            sys.stdout.flush()
+    sizes = ((129, 1.0), (129, 0.5), (257, 0.5), (257, 1.0))
+    for cond in CONDITIONS:
+        for kind in LIKELIHOODS:
+            if kind == "hist" and cond != "nominal":
+                continue                         # it already fails the nominal condition
+            for (n, c) in sizes:
+                nt = n_small if n == 129 else n_big
+                if kind == "hist":               # slow (per-particle histograms); fewer trials
+                    nt = max(2, nt // 4)
+                share, wrong, ms = trials(n, c, kind, nt, cond)
+                tag = f"{cond}_{kind}_{n}_{str(c).replace('.', 'p')}m"
+                fig[f"{tag}_share_within_2m"] = round(share, 3)
+                fig[f"{tag}_confident_wrong_share"] = round(wrong, 3)
+                fig[f"{tag}_ms_per_update"] = round(ms, 1)
+                fig[f"{tag}_trials"] = nt
+                print(f"{tag}: {share:.0%} within 2 m, {wrong:.0%} confidently wrong, {ms:.1f} ms/update "
+                      f"({nt} trials)")
+                sys.stdout.flush()
     for kind in LIKELIHOODS:
         for n in (129, 513):
             ms, ctx = pass_ms(n, 1.0, kind)
