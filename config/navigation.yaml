@@ -1,0 +1,64 @@
+# WedgeBug navigator (ezrassor_autonomy/planning): private parameters of the navigation node.
+# Names shared with the original EZ-RASSOR autonomous_control keep their meaning where it still applies.
+
+# --- node / interfaces
+planning_frame: odom            # frame the rover plans in: map when absolute localization runs, odom otherwise
+base_frame: base_link           # the rover's body frame (pose = tf planning_frame -> base_frame)
+scan_topic: obstacle_detection/combined   # LaserScan of nearest obstacles/holes, z-up frame, +inf = free
+imu_topic: imu                  # sensor_msgs/Imu, orientation gives the tilt
+cmd_vel_topic: cmd_vel          # geometry_msgs/Twist output
+rate: 10.0                      # Hz, control loop rate
+scan_timeout: 1.0               # s, an older scan (or none) stops the rover (STOPPED_STALE)
+pose_timeout: 0.5               # s, an older tf pose (or none) stops the rover (STOPPED_STALE)
+imu_timeout: 1.0                # s, an older IMU reading is ignored (no tilt check) with a warning
+
+# --- safety corridor and speeds
+obstacle_threshold: 4.0         # m, look-ahead a direction must be clear to (or to the goal if nearer); original name
+obstacle_buffer: 0.45           # m, margin added to rover_half_width on each side of the corridor (covers the 1.0 m drums)
+rover_half_width: 0.285         # m, half the 0.57 m wheel track
+move_increment: 1.5             # m, shortest clear run to commit to a direction when nothing is clear to the threshold
+max_linear_velocity: 0.5        # m/s, forward speed limit
+max_angular_velocity: 0.6       # rad/s, turn rate limit
+min_linear_velocity: 0.08       # m/s, creeping speed while a direction is clear beyond stop_distance
+max_linear_acceleration: 0.5    # m/s^2, forward speed ramp
+heading_gain: 1.5               # rad/s per rad of heading error
+turn_in_place_angle: 0.6        # rad, heading errors above this are turned in place, below it steered while driving
+stop_distance: 1.05             # m, obstacle distance ahead of base_link where forward speed reaches zero
+slow_distance: 2.5              # m, full speed with at least this much clear ahead
+heading_resolution_deg: 2.0     # deg, spacing of the candidate directions
+hysteresis_deg: 6.0             # deg, keep the previous direction unless another is this much closer to the goal
+clearance_bonus_width: 0.4      # m, extra corridor half width preferred (room to turn) when it costs little
+clearance_bonus_deg: 25.0       # deg, how much farther from the goal bearing the roomier direction may be
+footprint_front: 0.772          # m, rover outline ahead of base_link (front drum edge)
+footprint_rear: 0.772           # m, rover outline behind base_link (rear drum edge)
+footprint_half_width: 0.5       # m, rover outline half width (the 1.0 m drums)
+turn_margin: 0.15               # m, clearance the swept outline keeps from known obstacles
+seen_cell: 0.2                  # m, cell of the seen-free grid (the outline may only sweep space seen free or driven)
+unknown_grace_time: 4.0         # s, after backing up as far as possible, unseen space may be swept for this long
+
+# --- arrival, wedges, boundary following
+arrival_tolerance: 0.5          # m, Euclidean distance to the goal that counts as arrived
+wedge_size_deg: 0.0             # deg, wedge search step; 0 = half the scan's field of view (37 deg for 74 deg)
+wedge_settle_time: 0.4          # s, wait at each wedge for a fresh scan
+bf_distance: 1.3                # m, distance kept from the followed boundary (base_link to obstacle)
+bf_search_radius: 3.5           # m, the boundary counts as lost beyond this
+leave_margin: 0.3               # m, leave boundary following only this much closer to the goal than where it began
+loop_radius: 1.0                # m, back within this of the hit point after a lap = goal unreachable
+loop_min_path: 8.0              # m, path since the hit point before a return counts as a lap
+
+# --- recovery and giving up
+progress_timeout: 15.0          # s of commanded driving without moving progress_min_distance -> back up and re-plan
+progress_min_distance: 0.3      # m
+recovery_distance: 0.8          # m, how far to back up
+recovery_speed: 0.2             # m/s, reversing speed
+max_tilt_deg: 20.0              # deg, IMU tilt above which the rover backs off the slope and marks it as an obstacle
+goal_radius: 200.0              # m, goals farther than this from the rover are rejected
+goal_timeout: 1200.0            # s, default goal timeout (the action's timeout overrides it) -> TIMED_OUT
+give_up_path_factor: 4.0        # unreachable when the path driven exceeds factor x straight line + extra
+give_up_path_extra: 40.0        # m
+memory_time: 120.0              # s, obstacle points outside the view are remembered this long
+memory_radius: 10.0             # m, and only within this distance
+memory_cell: 0.1                # m, one remembered point per cell
+memory_clear_margin: 0.3        # m, a remembered point a beam sees this far through is forgotten
+memory_clear_min_range: 1.0     # m, remembered points nearer than this are not cleared (below the camera's view)
+virtual_obstacle_time: 600.0    # s, lifetime of the marks left at steep or stuck spots
