@@ -12,6 +12,7 @@ enable_hike_test: true       # the original's min_hole_diameter gap test (on rol
 enable_depression_test: true # find holes shorter than min_hole_diameter at their near rim (the original missed them)
 enable_vanish_test: true     # no-return pixels that should have seen the rover's ground plane within max_obstacle_dist
 vanish_min_pixels: 3         # vanish test: no-return pixels a beam needs (isolated dropouts are ignored)
+vanish_max_gap: 0.5          # m: vanish test, the ground must vanish this close behind the last return (a rim)
 camera_height: 0.53          # m: camera above the wheel-contact plane when tf cannot tell (the node computes it)
 distance_resolution: 0.025   # m: polar grid cell along each beam (range quantisation of the slope scan)
 neighbour_cells: 3           # consecutive returns each return is compared with (seed's drop/hike/slope pairs)

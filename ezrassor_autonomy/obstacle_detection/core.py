@@ -29,7 +29,8 @@ Pipeline (all numpy, vectorised over the whole image):
       below the ground in front of it; the hidden far side of a trough behind a crest rises gently;
    c) the vanish test: pixels with no return whose ray, continued to the rover's ground plane, would have hit
       the ground within max_obstacle_dist ("shadow" of missing returns, e.g. a drop-off or a pit too deep to
-      return); at least vanish_min_pixels of them per beam.
+      return); at least vanish_min_pixels of them per beam, the nearest such point no more than
+      vanish_max_gap behind the beam's last return before it (the rim), and no return farther along the beam.
    The range is the ground distance of the last return before the gap (the near rim).
 6. combined = element-wise minimum. +inf means no obstacle within range (REP 117), also for beams with no data.
 """
@@ -54,6 +55,7 @@ class ObstacleConfig:
     enable_depression_test: bool = True  # b) above
     enable_vanish_test: bool = True      # c) above
     vanish_min_pixels: int = 3           # vanish test: no-return pixels per beam needed (ignores dropouts)
+    vanish_max_gap: float = 0.5          # m, vanish test: the ground must vanish this close behind the last return
     camera_height: float = 0.53          # m, camera above the rover's ground plane (vanish test), overridable
     distance_resolution: float = 0.025   # m, polar grid cell along each beam
     neighbour_cells: int = 3             # preceding non-empty cells each cell is compared with
@@ -79,7 +81,7 @@ class ObstacleConfig:
         if not 0.0 < self.max_angle < 90.0:
             raise ValueError(f"max_angle must be in (0, 90) deg, got {self.max_angle}")
         for name in ("max_obstacle_dist", "min_hole_diameter", "min_hole_gap", "distance_resolution",
-                     "range_max", "hole_reference_window", "hole_wall_window"):
+                     "range_max", "hole_reference_window", "hole_wall_window", "vanish_max_gap"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         for name in ("min_obstacle_height", "min_hole_depth", "range_min", "camera_height"):
@@ -437,5 +439,13 @@ class ObstacleDetector:
         j = np.searchsorted(key, rows * (2.0 * cfg.range_max) + gmin[rows], side="right") - 1
         jc = np.clip(j, 0, None)
         has_prev = (j >= 0) & (bm[jc] == rows)
-        out[rows] = np.where(has_prev, dc[jc], cfg.range_min)   # last return before the vanished ground
+        rim = np.where(has_prev, dc[jc], cfg.range_min)         # last return before the vanished ground
+        # The ground must vanish right behind the last return (a drop-off's rim): on rolling terrain a ray
+        # that passes far beyond a crest and finds nothing within range_max is ground falling away, not a pit.
+        # And nothing may return beyond that point (then the ground there is merely lower than the plane).
+        last = np.searchsorted(bm, rows, side="right") - 1
+        lc = np.clip(last, 0, None)
+        farthest = np.where((last >= 0) & (bm[lc] == rows), dc[lc], -np.inf)
+        close = (gmin[rows] - rim <= cfg.vanish_max_gap) & (farthest <= gmin[rows] + cfg.vanish_max_gap)
+        out[rows[close]] = rim[close]
         return out
