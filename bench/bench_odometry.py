@@ -139,21 +139,27 @@ def plot(curves, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    fig, ax = plt.subplots(figsize=(8, 5))
+    fig, axes = plt.subplots(1, 2, figsize=(13, 5))
     colours = {"raw_wheel": "0.6", "wheel": "tab:orange", "vo": "tab:green", "imu_wheel": "tab:red",
                "fused": "tab:blue", "fused_cv": "tab:purple"}
-    for name, runs in curves.items():
-        for i, (d, e) in enumerate(runs):
-            ax.plot(d, e, color=colours[name], lw=1.2, alpha=0.85, label=LABELS[name] if i == 0 else None)
     dmax = max(float(d[-1]) for runs in curves.values() for d, _ in runs)
     xs = np.linspace(0, dmax, 50)
-    ax.plot(xs, BASELINE_START_M + 0.01 * xs, "k--", lw=1, label="original (0.2 m + 1 % of distance)")
-    ax.plot(xs, 0.05 + 0.005 * xs, "k:", lw=1, label="goal (0.05 m + 0.5 %)")
-    ax.set_xlabel("distance travelled (m)")
-    ax.set_ylabel("horizontal position error (m)")
-    ax.set_title("course50: accumulated odometry error vs distance (one line per seed)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper left")
+    for k, ax in enumerate(axes):
+        for name, runs in curves.items():
+            if k == 1 and name in ("raw_wheel", "wheel"):
+                continue                     # right panel: zoom on the combinations that stay near the goal
+            for i, (d, e) in enumerate(runs):
+                ax.plot(d, e, color=colours[name], lw=1.2, alpha=0.85, label=LABELS[name] if i == 0 else None)
+        ax.plot(xs, BASELINE_START_M + 0.01 * xs, "k--", lw=1, label="original (0.2 m + 1 % of distance)")
+        ax.plot(xs, 0.05 + 0.005 * xs, "k:", lw=1, label="goal (0.05 m + 0.5 %)")
+        ax.set_xlabel("distance travelled (m)")
+        ax.set_ylabel("horizontal position error (m)")
+        ax.grid(alpha=0.3)
+    axes[0].set_title("course50: accumulated error vs distance (one line per seed)")
+    axes[1].set_title("zoom: without wheel-only (skid-steer yaw)")
+    axes[1].set_ylim(0, 1.0)
+    axes[0].legend(fontsize=8, loc="upper left")
+    axes[1].legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
