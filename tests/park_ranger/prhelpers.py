@@ -7,40 +7,13 @@ from ezrassor_autonomy.park_ranger.local_dem import points_to_local_dem
 
 
 def lunar_dem(seed, n_cells, cell_m):
-    """(heights, cell_m, origin_xy) of a procedural lunar DEM with n_cells x n_cells samples.
-
-    Uses the simulator's generator (ezrassor_sim_bullet.terrain_gen, world "moon"); falls back to smoothed
-    noise plus power-law craters if the generator is not importable."""
-    size_m = (n_cells - 1) * cell_m
-    try:
-        from ezrassor_sim_bullet.terrain_gen import make_world
-        spec = make_world("moon", seed=seed, size_m=size_m, cell_m=cell_m, texture=False)
-        h = np.asarray(spec.heights, dtype=np.float64)
-        if h.shape == (n_cells, n_cells):
-            return h, float(spec.cell_m), tuple(spec.origin_xy)
-    except ImportError:
-        pass
-    return fallback_dem(seed, n_cells, cell_m)
-
-
-def fallback_dem(seed, n_cells, cell_m):
-    rng = np.random.default_rng(seed)
-    white = rng.standard_normal((n_cells, n_cells))
-    f = np.hypot(np.fft.fftfreq(n_cells, cell_m)[:, None], np.fft.rfftfreq(n_cells, cell_m)[None, :])
-    amp = np.where(f > 0, np.maximum(f, 1e-3) ** -1.6, 0.0) * (f < 0.5)
-    h = np.fft.irfft2(np.fft.rfft2(white) * amp, s=white.shape)
-    h *= 0.35 / h.std()
-    origin = (-(n_cells - 1) * cell_m / 2.0,) * 2
-    xs = origin[0] + np.arange(n_cells) * cell_m
-    X, Y = np.meshgrid(xs, xs)
-    size = (n_cells - 1) * cell_m
-    for _ in range(int(0.012 * size * size)):
-        r = 0.5 * (1 - rng.random()) ** -0.5
-        r = min(r, size / 8)
-        cx, cy = rng.uniform(-size / 2, size / 2, 2)
-        d = np.hypot(X - cx, Y - cy) / r
-        h += np.where(d < 1, 0.15 * 2 * r * (d * d - 1), 0.0) + np.where((d >= 1) & (d < 1.5), 0.06 * r * (1.5 - d) * 2, 0)
-    return h, float(cell_m), origin
+    """(heights float64, cell_m, origin_xy) of a procedural lunar DEM with n_cells x n_cells samples: the
+    simulator's generator (ezrassor_sim_bullet.terrain_gen, world "moon": undulation, power-law craters)."""
+    from ezrassor_sim_bullet.terrain_gen import make_world
+    spec = make_world("moon", seed=seed, size_m=(n_cells - 1) * cell_m, cell_m=cell_m, texture=False)
+    h = np.asarray(spec.heights, dtype=np.float64)
+    assert h.shape == (n_cells, n_cells), h.shape
+    return h, float(spec.cell_m), tuple(spec.origin_xy)
 
 
 def bilinear(h, cell_m, origin, x, y):
