@@ -77,6 +77,8 @@ imu0_linear_acceleration_rejection_threshold: 10.0
 # Subtract gravitational_acceleration (rotated into the IMU frame) from the accelerometer before fusing.
 imu0_remove_gravitational_acceleration: true
 
+# Scale the pose block of Q by |twist|^2 so pose covariance does not grow while standing still.
+dynamic_process_noise_covariance: false
 # Process noise Q (per second), 15x15 row-major; the diagonal of robot_localization's template.
 process_noise_covariance: [0.05, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
                            0, 0.05, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,

@@ -149,6 +149,8 @@ class EkfParams:
     # reset_on_time_jump); younger ones are fused at the filter's time
     max_measurement_age: float = 1.0
     process_noise_covariance: np.ndarray = field(default_factory=lambda: np.diag(DEFAULT_PROCESS_NOISE))
+    # robot_localization's option: scale the pose block of Q by |twist|^2 so that covariance stops growing at rest
+    dynamic_process_noise_covariance: bool = False
     initial_estimate_covariance: np.ndarray = field(default_factory=lambda: np.eye(15) * 1e-9)
     initial_state: np.ndarray = field(default_factory=lambda: np.zeros(15))
     sensors: list = field(default_factory=list)
@@ -174,6 +176,7 @@ class EkfParams:
             publish_tf=bool(p.get("publish_tf", True)),
             gravitational_acceleration=float(p.get("gravitational_acceleration", 9.80665)),
             reset_on_time_jump=bool(p.get("reset_on_time_jump", False)),
+            dynamic_process_noise_covariance=bool(p.get("dynamic_process_noise_covariance", False)),
             max_measurement_age=float(p.get("max_measurement_age", 1.0)),
             process_noise_covariance=_as_matrix15(p.get("process_noise_covariance"),
                                                   "process_noise_covariance", DEFAULT_PROCESS_NOISE),
@@ -340,7 +343,11 @@ class Ekf:
         F = (diff / eps).T
         self.x = f[0]
         self.x[3:6] = geo.wrap_angle(self.x[3:6])
-        self.P = F @ self.P @ F.T + self.Q * dt
+        Q = self.Q
+        if self.params.dynamic_process_noise_covariance:
+            Q = Q.copy()
+            Q[:6, :6] *= float(np.dot(self.x[6:12], self.x[6:12]))
+        self.P = F @ self.P @ F.T + Q * dt
         self.P = 0.5 * (self.P + self.P.T)
         self._enforce_2d()
 

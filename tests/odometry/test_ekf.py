@@ -268,3 +268,16 @@ def test_config_file_parses_and_fuses_the_intended_fields():
     assert names["imu0"].config[E.YAW] and names["imu0"].config[E.VYAW]
     assert params.world_frame == "odom"
     E.Ekf(params)
+
+
+def test_dynamic_process_noise_stops_growth_at_rest():
+    grow = {}
+    for dyn in (False, True):
+        p = {"frequency": 30.0, "two_d_mode": True, "dynamic_process_noise_covariance": dyn,
+             "odom0": "o", "odom0_config": cfg("vx", "vy", "vyaw")}
+        f = E.Ekf(E.EkfParams.from_dict(p))
+        for ti in np.arange(0, 10, 0.05):
+            f.process("odom0", twist(ti, 0.0, 0.0))
+        grow[dyn] = f.P[E.X, E.X]
+    assert grow[False] > 0.3            # 0.05 m^2/s for 10 s
+    assert grow[True] < 1e-3            # at rest the position covariance stays put
