@@ -165,7 +165,7 @@ class BulletBackend(PhysicsBackend):
             # EGL: every texture must be loaded before the heightfield exists (pybullet_notes.md).
             # PyBullet drapes the image file with row 0 on the terrain's -y edge and column 0 on its +x edge
             # (checked from above in both renderers), so mirror the columns; cv2 writes BGR.
-            path = os.path.join(self._tmp.name, "terrain.png")
+            path = os.path.join(self._tmp.name, "terrain.bmp")   # uncompressed: fast to write and decode
             import cv2
             th, tw = texture.shape[:2]
             if tw % 4:      # EGL uploads rows 4-byte aligned: other widths come out sheared
@@ -173,7 +173,8 @@ class BulletBackend(PhysicsBackend):
             cv2.imwrite(path, np.ascontiguousarray(texture[:, ::-1, ::-1]))
             tex_id = p.loadTexture(path)
         shape = p.createCollisionShape(p.GEOM_HEIGHTFIELD, meshScale=[cell_m, cell_m, 1.0],
-                                       heightfieldData=h.ravel(), numHeightfieldRows=nx, numHeightfieldColumns=ny)
+                                       heightfieldData=h.ravel().tolist(),   # a list is parsed faster
+                                       numHeightfieldRows=nx, numHeightfieldColumns=ny)
         centre = [origin_xy[0] + (nx - 1) * cell_m / 2.0, origin_xy[1] + (ny - 1) * cell_m / 2.0,
                   (float(h.min()) + float(h.max())) / 2.0]
         self.terrain = p.createMultiBody(0, shape, basePosition=centre)

@@ -216,42 +216,45 @@ def regolith_texture(spec, rng, px_per_m=None, max_px=2048, sun_az_deg=135.0, su
         px_per_m = max_px / max(sx, sy)
     tw = int(min(max_px, max(64, round(sx * px_per_m)))) // 4 * 4    # multiples of 4 (GL row alignment)
     th = int(min(max_px, max(64, round(sy * px_per_m)))) // 4 * 4
+    import cv2
     tcell = sx / (tw - 1)
-    # multi-scale albedo noise: large patches (mare-like albedo variation) + fine grain
-    patches = fractal_noise(rng, (th, tw), tcell, beta=2.2, lmin=0.5, lmax=20.0)
-    grain = rng.standard_normal((th, tw))
-    albedo = 0.50 + 0.06 * patches + 0.07 * grain
-    # small rocks: dark and bright specks of 1-4 texels
+    # large albedo patches (computed at 1/4 resolution, then interpolated) + per-texel grain
+    small = (max(16, th // 4), max(16, tw // 4))
+    patches = fractal_noise(rng, small, tcell * tw / small[1], beta=2.2, lmin=0.5, lmax=20.0).astype(np.float32)
+    albedo = 0.50 + 0.06 * cv2.resize(patches, (tw, th), interpolation=cv2.INTER_LINEAR)
+    albedo += 0.07 * rng.standard_normal((th, tw), dtype=np.float32)
+    # small rocks: dark and bright specks of 1-2 texels
     n_rocks = int(th * tw * 0.004)
     ri = rng.integers(0, th, n_rocks)
     ci = rng.integers(0, tw, n_rocks)
-    albedo[ri, ci] += rng.choice([-0.25, 0.2], n_rocks)
+    albedo[ri, ci] += rng.choice(np.array([-0.25, 0.2], np.float32), n_rocks)
     big = rng.random(n_rocks) < 0.3
-    albedo[np.clip(ri[big] + 1, 0, th - 1), ci[big]] += rng.choice([-0.2, 0.15], int(big.sum()))
-    albedo[ri[big], np.clip(ci[big] + 1, 0, tw - 1)] += rng.choice([-0.2, 0.15], int(big.sum()))
-    # hill/crater shading baked in from the terrain (the renderer's own lighting is weak and flat)
-    xs = xmin + np.arange(tw) * tcell
-    ys = ymin + np.arange(th) * (sy / (th - 1))
-    hz = spec.height_at(xs[None, :], ys[:, None])
-    gy, gx = np.gradient(hz, sy / (th - 1), tcell)
+    albedo[np.clip(ri[big] + 1, 0, th - 1), ci[big]] += rng.choice(np.array([-0.2, 0.15], np.float32), int(big.sum()))
+    albedo[ri[big], np.clip(ci[big] + 1, 0, tw - 1)] += rng.choice(np.array([-0.2, 0.15], np.float32), int(big.sum()))
+    # hill/crater shading baked in from the height grid (the renderer's own lighting is weak and flat), and
+    # brighter (fresher) crater rims and ejecta; both on the grid, interpolated up to the texture
+    hz = spec.heights.astype(np.float64)
+    gy, gx = np.gradient(hz, spec.cell_m, spec.cell_m)
     az, el = math.radians(sun_az_deg), math.radians(sun_el_deg)
     sun = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
-    n = np.stack([-gx, -gy, np.ones_like(gx)], axis=-1)
-    n /= np.linalg.norm(n, axis=-1, keepdims=True)
-    shade = np.clip(n @ sun, 0.0, 1.0) / sun[2]
-    albedo *= 0.55 + 0.45 * np.clip(shade, 0.0, 1.6)
-    # crater rims and ejecta are brighter (fresher material)
-    ycell = sy / (th - 1)
+    shade = (-gx * sun[0] - gy * sun[1] + sun[2]) / np.sqrt(gx * gx + gy * gy + 1.0)
+    light = 0.55 + 0.45 * np.clip(np.clip(shade, 0.0, 1.0) / sun[2], 0.0, 1.6)
+    rim = np.zeros_like(hz)
+    xs, ys = spec.grid_xy()
+    ny, nx = hz.shape
+    c = spec.cell_m
     for o in spec.obstacles:
         if o.kind == "crater":
             reach = 2.0 * o.radius
-            i0, i1 = max(0, int((o.x - reach - xmin) / tcell)), min(tw, int((o.x + reach - xmin) / tcell) + 2)
-            j0, j1 = max(0, int((o.y - reach - ymin) / ycell)), min(th, int((o.y + reach - ymin) / ycell) + 2)
+            i0, i1 = max(0, int((o.x - reach - xs[0]) / c)), min(nx, int((o.x + reach - xs[0]) / c) + 2)
+            j0, j1 = max(0, int((o.y - reach - ys[0]) / c)), min(ny, int((o.y + reach - ys[0]) / c) + 2)
             if i0 < i1 and j0 < j1:
                 r = np.hypot(xs[None, i0:i1] - o.x, ys[j0:j1, None] - o.y) / o.radius
-                albedo[j0:j1, i0:i1] += 0.08 * np.exp(-((r - 1.0) / 0.35) ** 2)
-    v = np.clip(albedo, 0.02, 1.0) * 255.0
-    rgb = np.stack([v * 1.0, v * 0.98, v * 0.94], axis=-1)
+                rim[j0:j1, i0:i1] += 0.08 * np.exp(-((r - 1.0) / 0.35) ** 2)
+    albedo *= cv2.resize(light.astype(np.float32), (tw, th), interpolation=cv2.INTER_LINEAR)
+    albedo += cv2.resize(rim.astype(np.float32), (tw, th), interpolation=cv2.INTER_LINEAR)
+    v = np.clip(albedo, 0.02, 1.0) * np.float32(255.0)
+    rgb = np.stack([v, v * np.float32(0.98), v * np.float32(0.94)], axis=-1)
     return np.clip(rgb, 0, 255).astype(np.uint8)
 
 
