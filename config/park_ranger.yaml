@@ -3,6 +3,7 @@
 dem_path: ""                   # DEM file: .npz (heights, cell_m[, origin_xy]) / .npy, or any format terrain/dem.py reads
 dem_cell_m: 0.0                # metres per DEM cell when the file does not say (0 = take it from the file)
 dem_origin_xy: []              # map-frame (x, y) of heights[0, 0]; empty = from the file, else the DEM is centred on 0,0
+dem_centred: false             # true: put the DEM centre on the map origin (what the simulator's "dem" world does)
 dem_downsample: 1              # average k x k DEM cells into one (coarser, faster; particles = cells after this)
 # --- inputs / outputs ---
 input: depth                   # depth: depth/image_raw + depth/camera_info | cloud: depth/points (any frame, via tf)

@@ -24,11 +24,11 @@ def downsample_mean(heights, k):
         return np.where(cnt > 0, s / np.maximum(cnt, 1), np.nan)
 
 
-def load_map_dem(path, cell_m=0.0, origin_xy=None, downsample=1):
+def load_map_dem(path, cell_m=0.0, origin_xy=None, downsample=1, centred=False):
     """-> (heights float64 (ny, nx), cell_m, origin_xy (x, y) of heights[0, 0]).
 
-    cell_m > 0 overrides the file's cell size; origin_xy overrides the file's origin; without either the DEM
-    is centred on the map origin. downsample k averages k x k cells (cell size k times larger; the origin
+    cell_m > 0 overrides the file's cell size; origin_xy overrides the file's origin; centred=True (or a file
+    with no origin) puts the DEM's centre on the map origin, as the simulator's "dem" world does. downsample k averages k x k cells (cell size k times larger; the origin
     moves to the first block's centre)."""
     if not path:
         raise ValueError("no DEM path given")
@@ -60,7 +60,7 @@ def load_map_dem(path, cell_m=0.0, origin_xy=None, downsample=1):
         raise ValueError(f"{path}: DEM cell size unknown; set dem_cell_m")
     if origin_xy is not None and len(origin_xy) == 2:
         origin = (float(origin_xy[0]), float(origin_xy[1]))
-    elif file_origin is not None:
+    elif file_origin is not None and not centred:
         origin = file_origin
     else:
         ny, nx = h.shape

@@ -45,6 +45,7 @@ class ParkRangerNode:
         origin = p("dem_origin_xy", [])
         self.dem_origin = tuple(origin) if origin else None
         self.dem_down = int(p("dem_downsample", 1))
+        self.dem_centred = bool(p("dem_centred", False))
         self.input = p("input", "depth")
         if self.input not in ("depth", "cloud"):
             raise ValueError(f"~input must be 'depth' or 'cloud', got {self.input!r}")
@@ -83,7 +84,8 @@ class ParkRangerNode:
         if self.filter is not None:
             return True
         try:
-            h, cell, origin = load_map_dem(self.dem_path, self.dem_cell, self.dem_origin, self.dem_down)
+            h, cell, origin = load_map_dem(self.dem_path, self.dem_cell, self.dem_origin, self.dem_down,
+                                            self.dem_centred)
             self.filter = ParkRanger(h, cell, origin, self.cfg)
         except (OSError, ValueError, ImportError) as exc:
             rospy.logwarn_throttle(10.0, f"park_ranger: no map DEM yet ({exc}); waiting")

@@ -34,3 +34,17 @@ def test_downsample_averages_blocks_and_moves_the_origin(tmp_path):
     np.savez(p, heights=h, cell_m=1.0, origin_xy=np.array([0.0, 0.0]))
     _, cell, origin = load_map_dem(str(p), downsample=2)
     assert cell == 2.0 and origin == (0.5, 0.5)            # centre of the first 2x2 block
+
+
+def test_files_of_the_terrain_dem_module_keep_cell_and_origin(tmp_path):
+    from ezrassor_autonomy.terrain.dem import Dem, save_dem
+    h = np.random.default_rng(0).normal(size=(20, 30)).astype(np.float32)
+    for ext in (".asc", ".png"):
+        p = str(tmp_path / f"m{ext}")
+        save_dem(p, Dem(h, 0.5, (-7.0, 3.0)))
+        got, cell, origin = load_map_dem(p)
+        assert got.shape == (20, 30) and cell == 0.5
+        assert origin == pytest.approx((-7.0, 3.0))
+        assert np.allclose(got, h, atol=1e-3 if ext == ".png" else 1e-4)
+        _, _, centred = load_map_dem(p, centred=True)
+        assert centred == pytest.approx((-(30 - 1) * 0.25, -(20 - 1) * 0.25))
