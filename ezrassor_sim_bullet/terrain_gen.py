@@ -340,8 +340,12 @@ def world_course50(seed=0, cell_m=0.2, texture=True):
 
 
 def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_density=0.02,
-               undulation_m=0.35, start_clear_m=3.0, texture=True):
+               undulation_m=0.35, undulation_lmin_m=2.0, start_clear_m=3.0, texture=True):
     """Procedural lunar patch (square, size_m): undulation, power-law craters, boulders, start, goal.
+
+    Undulation: undulation_m rms, wavelengths undulation_lmin_m .. size/2. The defaults give median slopes of
+    11-13 deg (p99 ~30) at 0.25 m cells: rough on purpose (DEM matching tests rely on the relief);
+    undulation_m=0.25, undulation_lmin_m=4 gives a gentler ~7 deg median (p99 ~25).
 
     Craters: cumulative size-frequency N(>r) ~ r^-2 (equilibrium population) for r in [0.5, size/8] m,
     crater_density per m^2, depth/diameter 0.1-0.2, rim height 0.02-0.04 D. Boulders: N(>r) ~ r^-2.5 for
@@ -351,7 +355,7 @@ def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_d
     """
     rng = np.random.default_rng(seed)
     nx, ny, origin = _grid(size_m, size_m, cell_m)
-    h = undulation_m * fractal_noise(rng, (ny, nx), cell_m, beta=3.2, lmin=2.0, lmax=size_m / 2)
+    h = undulation_m * fractal_noise(rng, (ny, nx), cell_m, beta=3.2, lmin=undulation_lmin_m, lmax=size_m / 2)
     h += 0.01 * fractal_noise(rng, (ny, nx), cell_m, beta=1.0, lmin=2 * cell_m, lmax=2.0)
     start = (0.0, 0.0, float(rng.uniform(-math.pi, math.pi)))
     ang = rng.uniform(-math.pi, math.pi)
