@@ -8,8 +8,9 @@
 
 Model
 - Terrain: one `GeomHeightfield`. ODE heightfields are y-up with samples along local x (width) and local z
-  (depth), centred on the geom; the geom is rotated so local x -> world x, local y -> world z, local z -> world
-  -y, hence the rows are stored flipped (heights[::-1]). Checked by ray tests (tests/sim_ode).
+  (depth), centred on the geom; the geom is rotated so local x -> world y, local y -> world z, local z -> world
+  x, hence the samples are heights.T; cells split along the NW-SE diagonal like PyBullet's. Checked by ray
+  tests (tests/sim_ode).
 - Boxes: `GeomBox`. Boulders: pyode here is built without trimesh/convex support, so a boulder is a sphere of
   the hull's volume-equivalent radius at the hull centroid (or its principal-axes bounding box), see the YAML.
 - Rover from the URDF: links joined by fixed joints are merged into one rigid body (masses, centres of mass
@@ -362,16 +363,29 @@ class OdeBackend(PhysicsBackend):
         if self.terrain is not None:
             raise RuntimeError("OdeBackend: the terrain was already added")
         ny, nx = h.shape
-        # local z -> world -y: the first depth row is the northernmost grid row
-        self._hdata_array = np.ascontiguousarray(h[::-1, :].ravel())
+        # ODE heightfields are y-up: samples along local x (width) and local z (depth), centred on the geom.
+        # Local x -> world y, local y -> world z, local z -> world x (a proper rotation), so the sample array
+        # is heights transposed (depth index = column i along x, width index = row j along y). Of the mappings
+        # to z-up this one also splits every cell along its NW-SE diagonal like PyBullet's heightfield, so both
+        # engines stand on, and ray-cast, the same triangles.
+        self._hdata_array = np.ascontiguousarray(h.T.ravel())
         self._hdata = ode.HeightfieldData()
-        self._hdata.buildDouble(self._hdata_array, 1, (nx - 1) * cell_m, (ny - 1) * cell_m, nx, ny, 1.0, 0.0,
+        self._hdata.buildDouble(self._hdata_array, 1, (ny - 1) * cell_m, (nx - 1) * cell_m, ny, nx, 1.0, 0.0,
                                 float(self.cfg["heightfield_thickness"]), 0)
         self._hdata.setBounds(float(h.min()), float(h.max()))
         geom = ode.GeomHeightfield(self._hdata, 1, self.static_space)
-        geom.setRotation((1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0))   # local x->x, y->z, z->-y
+        geom.setRotation((0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0))   # columns: x->y, y->z, z->x
         geom.setPosition((origin_xy[0] + (nx - 1) * cell_m / 2.0, origin_xy[1] + (ny - 1) * cell_m / 2.0, 0.0))
         self.terrain = geom
+        # the grid for vectorised ray bracketing; margin = worst gap between ODE's two triangles of a cell and
+        # the bilinear patch (a quarter of the cell's twist), plus 1 mm
+        # and an upper bound of the surface within one cell of any point of a cell (max of its corners, dilated)
+        twist = np.abs(h[:-1, :-1] + h[1:, 1:] - h[1:, :-1] - h[:-1, 1:])
+        cmax = np.maximum(np.maximum(h[:-1, :-1], h[1:, 1:]), np.maximum(h[1:, :-1], h[:-1, 1:]))
+        pad = np.pad(cmax, 1, mode="edge")
+        dil = np.max([pad[a:a + cmax.shape[0], b:b + cmax.shape[1]] for a in range(3) for b in range(3)], axis=0)
+        self._grid = {"h": h, "cell": float(cell_m), "origin": (float(origin_xy[0]), float(origin_xy[1])),
+                      "margin": float(twist.max()) / 4.0 + 1e-3, "upper": dil}
         self.terrain_mu = float(friction)
         self._static[geom] = (TERRAIN_HANDLE, self.terrain_mu)
         if self._render is not None:
@@ -678,7 +692,14 @@ class OdeBackend(PhysicsBackend):
 
     def ray_test(self, origins, ends):
         """ODE GeomRay casts: (hit_fraction (n,), hit_position (n, 3), hit_handle (n,)); miss = fraction 1,
-        handle -1. Handles: 0 terrain, 1.. obstacles (in add order), 1000000 the rover."""
+        handle -1. Handles: 0 terrain, 1.. obstacles (in add order), 1000000 the rover.
+
+        ODE's ray-heightfield test costs grow with the cells under the ray's bounding box (~6 ms for a 10 m
+        camera ray over a 0.25 m grid), so the terrain part is bracketed first, vectorised: each ray is sampled
+        every cell; ODE casts only from the first sample where the ray (up to the next sample) dips below an
+        upper bound of the surface within a cell (max corner height, dilated by one cell) to the first sample
+        that lies below the surface for certain (bilinear height minus the worst triangle-vs-bilinear gap).
+        Obstacles and rover links are cast only for rays whose segment crosses their bounding boxes."""
         origins = np.asarray(origins, dtype=float).reshape(-1, 3)
         ends = np.asarray(ends, dtype=float).reshape(-1, 3)
         if origins.shape != ends.shape:
@@ -688,39 +709,98 @@ class OdeBackend(PhysicsBackend):
         length = np.linalg.norm(d, axis=1)
         frac = np.ones(n)
         hit = np.full(n, -1, dtype=int)
+        ok = length > 1e-12
+        unit = np.where(ok[:, None], d / np.where(ok, length, 1.0)[:, None], 0.0)
         others = self._obstacle_geoms + getattr(self, "_aabb_geoms", [])
         if others and n:
             boxes = np.array([g.getAABB() for g, _ in others], dtype=float)
-            cand = ray_aabb_mask(origins, ends, boxes)
+            cand = ray_aabb_mask(origins, ends, boxes) & ok[:, None]
         else:
             cand = np.zeros((n, 0), dtype=bool)
-        geoms = ([self.terrain] if self.terrain is not None else [])
-        handles = ([TERRAIN_HANDLE] if self.terrain is not None else [])
         ray, collide = self._ray, self.ode.collide
-        ok = length > 1e-12
-        unit = np.where(ok[:, None], d / np.where(ok, length, 1.0)[:, None], 0.0)
-        rows = np.flatnonzero(ok)
-        for i in rows:     # pyode has no batch ray call: one ODE cast per ray (work in C)
-            ray.set(tuple(origins[i]), tuple(unit[i]))
-            ray.setLength(float(length[i]))
-            best, bh = math.inf, -1
-            for g, h in zip(geoms, handles):
-                for c in collide(ray, g):
-                    dep = c.getContactGeomParams()[2]
-                    if dep < best:
-                        best, bh = dep, h
+
+        def cast(o, u, seg, geom):
+            ray.set(o, u)
+            ray.setLength(seg)
+            best = math.inf
+            for c in collide(ray, geom):
+                dep = c.getContactGeomParams()[2]
+                if dep < best:
+                    best = dep
+            return best
+
+        if self.terrain is not None:
+            t0, t1 = self._terrain_brackets(origins, d, length, ok)
+            for i in np.flatnonzero(np.isfinite(t0)):     # one short ODE cast per ray that nears the terrain
+                L = length[i]
+                a = t0[i] * L
+                dep = cast(tuple(origins[i] + unit[i] * a), tuple(unit[i]), max((t1[i] - t0[i]) * L, 1e-9),
+                           self.terrain)
+                if not math.isfinite(dep) and t0[i] > 0.0:           # bracket missed (should not happen):
+                    a, dep = 0.0, cast(tuple(origins[i]), tuple(unit[i]), float(L), self.terrain)   # full cast
+                if math.isfinite(dep):
+                    frac[i] = min(1.0, (a + dep) / L)
+                    hit[i] = TERRAIN_HANDLE
+        for i in np.flatnonzero(cand.any(axis=1)):
+            L = float(length[i])
             for k in np.flatnonzero(cand[i]):
                 g, h = others[k]
-                for c in collide(ray, g):
-                    dep = c.getContactGeomParams()[2]
-                    if dep < best:
-                        best, bh = dep, h
-            if bh >= 0:
-                frac[i] = best / length[i]
-                hit[i] = bh
+                dep = cast(tuple(origins[i]), tuple(unit[i]), L, g)
+                if dep / L < frac[i]:
+                    frac[i] = dep / L
+                    hit[i] = h
         pos = origins + frac[:, None] * d
         pos[hit < 0] = np.nan
         return frac, pos, hit
+
+    def _terrain_brackets(self, origins, d, length, ok, chunk_samples=4_000_000):
+        """Per ray the fraction interval [t0, t1] that contains its first terrain hit (t0 NaN: none)."""
+        g = self._grid
+        H, cell, (x0, y0) = g["h"], g["cell"], g["origin"]
+        ny, nx = H.shape
+        margin = g["margin"]
+        n = len(origins)
+        t0 = np.full(n, np.nan)
+        t1 = np.full(n, np.nan)
+        step = cell            # the segment to the next sample stays within one cell: covered by "upper"
+        ns_all = np.where(ok, np.ceil(length / step).astype(int) + 1, 0)
+        order = np.flatnonzero(ok)
+        pos = 0
+        while pos < len(order):
+            cnt = max(1, chunk_samples // max(int(ns_all[order[pos:]].max()), 1))
+            idx = order[pos:pos + cnt]
+            pos += cnt
+            ns = int(ns_all[idx].max())
+            t = np.minimum(np.arange(ns)[None, :] * (step / length[idx])[:, None], 1.0)      # (m, ns)
+            px = origins[idx, 0, None] + t * d[idx, 0, None]
+            py = origins[idx, 1, None] + t * d[idx, 1, None]
+            pz = origins[idx, 2, None] + t * d[idx, 2, None]
+            fx = (px - x0) / cell
+            fy = (py - y0) / cell
+            inside = (fx >= 0) & (fx <= nx - 1) & (fy >= 0) & (fy <= ny - 1)
+            fxc = np.clip(fx, 0.0, nx - 1.000001)
+            fyc = np.clip(fy, 0.0, ny - 1.000001)
+            i0 = fxc.astype(int)
+            j0 = fyc.astype(int)
+            tx, ty = fxc - i0, fyc - j0
+            zt = (H[j0, i0] * (1 - tx) * (1 - ty) + H[j0, i0 + 1] * tx * (1 - ty)
+                  + H[j0 + 1, i0] * (1 - tx) * ty + H[j0 + 1, i0 + 1] * tx * ty)
+            gap = np.where(inside, pz - zt, np.inf)
+            ci = np.minimum(i0, nx - 2)
+            cj = np.minimum(j0, ny - 2)
+            zlow = np.minimum(pz, np.concatenate([pz[:, 1:], pz[:, -1:]], axis=1))   # ray to the next sample
+            loose = (fx >= -1.0) & (fx <= nx) & (fy >= -1.0) & (fy <= ny)       # within a cell of the grid
+            near = loose & (zlow <= g["upper"][cj, ci] + 1e-6)
+            below = gap < -margin
+            anyn = near.any(axis=1)
+            kn = np.argmax(near, axis=1)
+            kb = np.where(below.any(axis=1), np.argmax(below, axis=1), ns - 1)
+            rows = np.arange(len(idx))
+            a = t[rows, kn]
+            b = t[rows, np.minimum(kb + 1, ns - 1)]
+            t0[idx] = np.where(anyn, a, np.nan)
+            t1[idx] = np.where(anyn, np.maximum(b, a), np.nan)
+        return t0, t1
 
     def height_at(self, x, y, z_top=None, depth=None):
         """Collision-surface height under world (x, y) arrays by vertical ODE rays (NaN outside the terrain)."""

@@ -34,8 +34,18 @@ def test_heightfield_axes_by_rays():
     y = spec.origin_xy[1] + jj * cell
     z = be.height_at(x, y)
     np.testing.assert_allclose(z, h[1:ny - 1, 1:nx - 1], atol=1e-6)
-    # between nodes on the ramp the surface is linear in x
-    assert be.height_at(-3.0 + 1.25, 1.0 + 1.5 + 0.1)[0] == pytest.approx(0.4 / 8 * 2.5, abs=1e-6)
+    # between nodes, away from the spike and the pit, the surface is the ramp, linear in x
+    assert be.height_at(-3.0 + 5.5 * cell, 1.0 + 3.3 * cell)[0] == pytest.approx(0.4 / 8 * 5.5, abs=1e-6)
+    # cells split along their NW-SE diagonal (like PyBullet): the centres of the spike's NE and SW cells lie on
+    # a diagonal that misses the spike node, those of its NW and SE cells on one that contains it
+    sx, sy = -3.0 + 6 * cell, 1.0 + 1 * cell
+    ramp = lambda x: 0.4 / 8 * (x + 3.0) / cell
+    for dx, dy, on in ((0.25, 0.25, False), (-0.25, -0.25, False), (-0.25, 0.25, True), (0.25, -0.25, True)):
+        z = be.height_at(sx + dx, sy + dy)[0] - ramp(sx + dx)
+        if on:
+            assert z > 0.5, (dx, dy)        # half the spike (2 m over the ramp's ~0.3 m) at the centre
+        else:
+            assert z == pytest.approx(0.0, abs=1e-6), (dx, dy)
     be.close()
 
 
@@ -52,9 +62,19 @@ def test_moon_surface_matches_grid():
     np.testing.assert_allclose(be.height_at(xs[i], ys[j]), spec.heights[j, i], atol=1e-5)
     px = rng.uniform(-7.0, 7.0, 400)
     py = rng.uniform(-7.0, 7.0, 400)
-    err = np.abs(be.height_at(px, py) - spec.height_at(px, py))
+    z = be.height_at(px, py)
+    err = np.abs(z - spec.height_at(px, py))
     assert np.median(err) < 0.005 and err.max() < 0.02
     be.close()
+    # and it is the very surface PyBullet triangulates (same diagonal per cell): rays agree to 0.1 mm
+    from ezrassor_sim_bullet.physics import BulletBackend
+    bb = BulletBackend(renderer="tiny")
+    bb.add_terrain(spec.heights, spec.cell_m, spec.origin_xy)
+    top = np.stack([px, py, np.full_like(px, 20.0)], axis=1)
+    _, pos, hit = bb.ray_test(top, top - [0.0, 0.0, 40.0])
+    bb.close()
+    assert np.all(hit >= 0)
+    np.testing.assert_allclose(z, pos[:, 2], atol=1e-4)
 
 
 def test_rays_hit_box_and_boulder_and_miss():
