@@ -23,22 +23,28 @@ LIKELIHOODS = ("zncc", "residual", "hist")
 _EPS = np.finfo(float).eps
 
 
-def batch_histograms(values, valid, bins=10):
+def batch_histograms(values, valid=None, bins=10):
     """Histogram of every row of `values` (P, K) over its own min..max like numpy.histogram's default range
-    (a constant row goes to the middle bin of [v-0.5, v+0.5]). Entries where `valid` is False are ignored."""
-    v = np.where(valid, values, np.nan)
-    with np.errstate(invalid="ignore"):
-        lo = np.nanmin(np.where(valid, v, np.inf), axis=1)
-        hi = np.nanmax(np.where(valid, v, -np.inf), axis=1)
-    const = hi <= lo
+    (a constant row goes to the middle bin of [v-0.5, v+0.5]). Entries where `valid` is False are ignored;
+    valid=None (every entry valid) is the fast path."""
+    values = np.asarray(values)
+    P = values.shape[0]
+    if valid is None:
+        lo = values.min(axis=1)
+        hi = values.max(axis=1)
+        v = values
+    else:
+        lo = np.where(valid, values, np.inf).min(axis=1)
+        hi = np.where(valid, values, -np.inf).max(axis=1)
+        v = np.where(valid, values, lo[:, None])
+    const = ~(hi > lo)
     lo = np.where(const, lo - 0.5, lo)
-    hi = np.where(const, hi + 0.5, hi)
-    with np.errstate(invalid="ignore"):
-        b = np.floor((v - lo[:, None]) / (hi - lo)[:, None] * bins)
-    b = np.clip(np.nan_to_num(b, nan=0.0), 0, bins - 1).astype(np.int64)
-    rows = np.broadcast_to(np.arange(values.shape[0])[:, None], b.shape)
-    flat = (rows * bins + b)[valid]
-    return np.bincount(flat, minlength=values.shape[0] * bins).reshape(values.shape[0], bins).astype(float)
+    span = np.where(const, 1.0, hi - lo)
+    b = ((v - lo[:, None]) * (bins / span)[:, None]).astype(np.int32)
+    np.clip(b, 0, bins - 1, out=b)
+    b += (np.arange(P, dtype=np.int32) * bins)[:, None]
+    flat = b.ravel() if valid is None else b[valid]
+    return np.bincount(flat, minlength=P * bins).reshape(P, bins).astype(float)
 
 
 def batch_compare_hist(h1, h2, method):
@@ -214,14 +220,18 @@ class DemMatcher:
         reg = n * noise_m ** 2
         rho = cov / np.sqrt((var_i + reg) * (var_t + reg) + 1e-300)
         enough = n >= min_overlap * n_tpl
-        rho = np.where(enough, rho, 0.0)
+        # a window partly off the map: the missing cells count as uncorrelated (ZNCC 0) / as mismatched by the
+        # local DEM's own spread (residual), so map edges never look better than a full match
+        frac = np.clip(n / max(n_tpl, 1.0), 0.0, 1.0)
+        rho = np.where(enough, rho * frac, 0.0)
         if kind == "quality":
             return None, rho
         if kind == "zncc":
             ll = (rho - 1.0) / zncc_temperature
         elif kind == "residual":
             ssd = np.maximum(var_i + var_t - 2.0 * cov, 0.0)          # best offset removed
-            msr = ssd / np.maximum(n, 1.0)
+            t_var = float(np.var(local[mask])) if n_tpl > 0 else 0.0
+            msr = (ssd + np.maximum(n_tpl - n, 0.0) * t_var) / max(n_tpl, 1.0)
             ll = -0.5 * residual_effective_cells * msr / residual_sigma_m ** 2
         else:
             raise ValueError(f"unknown correlation likelihood {kind!r}")
@@ -230,29 +240,28 @@ class DemMatcher:
         return np.where(enough, ll, worst), rho
 
     # ----- the seed's histogram measure ------------------------------------------------------------------
-    def hist_loglik(self, rd, a, b, local, mask, method, bins, power, chunk=32768):
+    def hist_loglik(self, rd, a, b, local, mask, method, bins, power, chunk=16384):
+        """Seed measure for every particle: gather its patch from the rotated DEM (flat fancy indexing), two
+        histograms, the compareHist formula. A patch that leaves the DEM gets weight 0, like the seed."""
         r_idx, c_idx = np.nonzero(mask)
-        dr = r_idx.astype(np.int64)
-        dc = (c_idx - self.grid.c0).astype(np.int64)
-        loc = local[mask]
-        h1 = np.histogram(loc, bins=bins)[0].astype(float)
-        out = np.empty(a.shape[0])
-        ai = np.floor(a + 0.5).astype(np.int64)
-        bi = np.floor(b + 0.5).astype(np.int64)
         H, W = rd.image.shape
+        off = (r_idx * W + (c_idx - self.grid.c0)).astype(np.int64)
+        h1 = np.histogram(local[mask], bins=bins)[0].astype(float)
+        img = rd.image.ravel().astype(np.float32)
+        val = rd.valid.ravel() > 0
+        ai = np.clip(np.floor(a + 0.5).astype(np.int64), 0, H - 1)
+        bi = np.clip(np.floor(b + 0.5).astype(np.int64), 0, W - 1)
+        base = ai * W + bi
+        lo_off, hi_off = int(off.min()), int(off.max())
+        out = np.empty(a.shape[0])
         for s in range(0, a.shape[0], chunk):
-            aa = ai[s:s + chunk, None] + dr[None, :]
-            bb = bi[s:s + chunk, None] + dc[None, :]
-            ok = (aa >= 0) & (bb >= 0) & (aa < H) & (bb < W)
-            aa = np.clip(aa, 0, H - 1)
-            bb = np.clip(bb, 0, W - 1)
-            vals = rd.image[aa, bb]
-            ok &= rd.valid[aa, bb] > 0
-            h2 = batch_histograms(vals, ok, bins)
+            bs = base[s:s + chunk]
+            inside = (bs + lo_off >= 0) & (bs + hi_off < H * W)
+            lin = np.where(inside, bs, -lo_off)[:, None] + off[None, :]
+            ok = inside & val[lin].all(axis=1)
+            h2 = batch_histograms(img[lin], None, bins)
             sim = hist_similarity(batch_compare_hist(h1, h2, method), method, mask.sum())
-            # like the seed, a patch that leaves the DEM gets weight 0
-            sim = np.where(ok.all(axis=1), sim, 0.0)
-            out[s:s + chunk] = power * np.log(np.maximum(sim, 1e-300))
+            out[s:s + chunk] = power * np.log(np.maximum(np.where(ok, sim, 0.0), 1e-300))
         return out
 
     # ----- all particles -----------------------------------------------------------------------------------
