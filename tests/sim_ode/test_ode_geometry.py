@@ -77,6 +77,32 @@ def test_moon_surface_matches_grid():
     np.testing.assert_allclose(z, pos[:, 2], atol=1e-4)
 
 
+def test_oblique_rays_match_pybullet():
+    """Camera-like rays (0.5 m up, 2-25 deg down, 10 m long) over the rough moon grid: the bracketed ODE casts
+    find the same first hit as PyBullet's ray test on the same heightfield (0.1 mm), and the same misses."""
+    from ezrassor_sim_bullet.physics import BulletBackend
+    spec = make_world("moon", seed=3, size_m=16.0, cell_m=0.25, texture=False)
+    be = bare_backend(spec)
+    bb = BulletBackend(renderer="tiny")
+    bb.add_terrain(spec.heights, spec.cell_m, spec.origin_xy)
+    rng = np.random.default_rng(2)
+    n = 600
+    xy = rng.uniform(-5.0, 5.0, (n, 2))
+    o = np.column_stack([xy, spec.height_at(xy[:, 0], xy[:, 1]) + 0.5])
+    az = rng.uniform(-math.pi, math.pi, n)
+    el = np.radians(rng.uniform(2.0, 25.0, n))
+    d = np.column_stack([np.cos(az) * np.cos(el), np.sin(az) * np.cos(el), -np.sin(el)])
+    e = o + 10.0 * d
+    f_ode, p_ode, h_ode = be.ray_test(o, e)
+    f_pb, p_pb, h_pb = bb.ray_test(o, e)
+    be.close()
+    bb.close()
+    np.testing.assert_array_equal(h_ode >= 0, h_pb >= 0)
+    assert (h_ode >= 0).sum() > n // 2
+    hit = h_ode >= 0
+    np.testing.assert_allclose(f_ode[hit] * 10.0, f_pb[hit] * 10.0, atol=1e-4)
+
+
 def test_rays_hit_box_and_boulder_and_miss():
     spec = make_world("flat", seed=0, size_m=20.0, cell_m=0.5, texture=False)
     be = bare_backend(spec)
@@ -239,7 +265,7 @@ def test_render_uses_ode_pose(renderer):
         both = np.isfinite(ray) & np.isfinite(ren)
         assert both.sum() > 500
         err = np.abs(ren[both] - ray[both])
-        assert np.median(err) < 0.002 and np.percentile(err, 90) < 0.02
+        assert np.median(err) < 0.002 and np.percentile(err, 95) < 0.01     # the PyBullet test's bounds
         # some pixels see the box's near face at x = box.x - sx/2
         T = frame.T_world_optical
         pts = np.stack([(px[:, 0] - frame.K[0, 2]) / frame.K[0, 0], (px[:, 1] - frame.K[1, 2]) / frame.K[1, 1],
