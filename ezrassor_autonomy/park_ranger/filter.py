@@ -223,6 +223,9 @@ class ParkRanger:
 
     def update(self, odom_xy, odom_yaw, local_heights, local_mask):
         """One filter cycle. odom_xy/odom_yaw: filtered odometry (odom frame); local DEM from local_dem.py."""
+        if not (np.all(np.isfinite(np.asarray(odom_xy, dtype=float))) and np.shape(odom_xy) == (2,)
+                and math.isfinite(float(odom_yaw))):
+            raise ValueError(f"odometry must be a finite (x, y) and yaw, got {odom_xy!r}, {odom_yaw!r}")
         if self.w.sum() <= 0 or not np.all(np.isfinite(self.w)):
             self.reset_uniform()
         self.predict(odom_xy)

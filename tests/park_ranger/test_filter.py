@@ -113,6 +113,9 @@ def test_unusable_local_dem_is_a_prediction_only_step_not_a_crash():
     with pytest.raises(ValueError):
         pr.update((0.0, 0.0), 0.0, np.zeros((3, 3)), np.ones((3, 3), bool))
     with pytest.raises(ValueError):
+        pr.update((np.nan, 0.0), 0.0, local, np.zeros(local.shape, bool))
+    assert np.all(np.isfinite(pr.xy))
+    with pytest.raises(ValueError):
         ParkRangerConfig.from_dict({"likelihood": "nope"})
     with pytest.raises(ValueError):
         ParkRangerConfig.from_dict({"no_such_key": 1})
