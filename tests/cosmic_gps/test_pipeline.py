@@ -204,3 +204,12 @@ def test_dark_frame_and_diffusion_in_the_pipeline():
     cfg = solver.SolverConfig(diffusion_iterations=3)
     fix_pm = solver.solve(img, T0, cam, "earth", up_cam=truth.up_cam, config=cfg)
     assert fix_pm.valid and _err_km(fix_pm, truth) < 0.15
+
+
+def test_psf_wider_than_configured():
+    """Stars rendered with a 2.0 px PSF while the solver assumes 1.2 px: still sub-0.1 km."""
+    t = "2026-04-04T04:04:04"
+    cam, img, truth = _render(25.0, "earth", 51.5, -0.1, t, seed=21, psf_sigma_px=2.0, hot_pixels=5,
+                              false_stars=1, sky_jitter_arcsec=2.0)
+    fix = solver.solve(img, t, cam, "earth", up_cam=truth.up_cam)
+    assert fix.valid and _err_km(fix, truth) < 0.1
