@@ -221,6 +221,8 @@ def main():
     figures["reference_beams_agreeing_fraction"] = round(float(np.mean(agree)), 4)
     figures["original_ms_per_frame_seed_digest"] = "58-69 (per-point loop over a PointCloud2, section 7)"
     figures["frame_valid_pixels"] = ours.n_valid
+    figures["load_average_1min_at_timing"] = round(os.getloadavg()[0], 2)
+    figures["cpu_count"] = os.cpu_count()
 
     # ---- 2. quality on seeded worlds
     variants = {
@@ -228,6 +230,7 @@ def main():
         "ours_row_stride2": ObstacleConfig.from_dict({**base_cfg, "row_stride": 2}),
         "original_hole_rule": ObstacleConfig.from_dict({**base_cfg, "enable_depression_test": False,
                                                         "enable_vanish_test": False}),
+        "ours_without_hike_test": ObstacleConfig.from_dict({**base_cfg, "enable_hike_test": False}),
     }
     yaws = np.linspace(0.0, 2 * math.pi, 8, endpoint=False)
     worlds = {"hazard": [(hazard_field(s), [(0.0, 0.0, y) for y in yaws]) for s in (11, 12, 13, 14)],
