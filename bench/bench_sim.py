@@ -2,7 +2,8 @@
 (640x480 and 320x240, EGL and TinyRenderer side by side), plus drive fidelity on ground truth.
 
 Scene: make_world("moon", seed=0) (64 m, 0.25 m cells, craters, boulders, 2048 px texture); the rover drives
-an arc at 0.3 m/s with cmd_vel at 10 Hz. RTF = simulated seconds / wall seconds (Python API, no ROS).
+an arc at 0.3 m/s with cmd_vel at 10 Hz. RTF = simulated seconds / wall seconds (Python API, no ROS); rtf_cpu = simulated seconds / CPU seconds of this
+process (less sensitive to other load on the 2 shared cores; the load average is recorded).
 Goal (issue 11): RTF >= 2.0 at 640x480 and >= 3 at 320x240.
 """
 import math
@@ -31,6 +32,7 @@ def run(spec, cfg, camera_hz, seconds):
         n = int(round(seconds / period))
         render_ms = []
         t0 = time.perf_counter()
+        c0 = time.process_time()
         for _ in range(n):
             sim.set_cmd_vel(0.3, 0.1)
             sim.step(period)
@@ -39,7 +41,9 @@ def run(spec, cfg, camera_hz, seconds):
                 sim.render_rgbd()
                 render_ms.append((time.perf_counter() - r0) * 1e3)
         wall = time.perf_counter() - t0
-        return n * period / wall, (float(np.median(render_ms)) if render_ms else 0.0), sim.renderer
+        cpu = time.process_time() - c0
+        return (n * period / wall, (float(np.median(render_ms)) if render_ms else 0.0), sim.renderer,
+                n * period / max(cpu, 1e-9))
 
 
 def drive(sim, v, w, seconds):
@@ -91,18 +95,22 @@ def fidelity():
 
 def main():
     spec = make_world("moon", seed=0)
-    figures = {"sim_seconds_per_case": SIM_SECONDS, "physics_hz": 120}
-    rtf, _, _ = run(spec, SimConfig(renderer="tiny"), 0, SIM_SECONDS * 2)
+    figures = {"sim_seconds_per_case": SIM_SECONDS, "physics_hz": 120,
+               "load_average_1min_at_start": round(os.getloadavg()[0], 2), "cpu_count": os.cpu_count()}
+    rtf, _, _, rtf_cpu = run(spec, SimConfig(renderer="tiny"), 0, SIM_SECONDS * 2)
     figures["rtf_physics_only"] = round(rtf, 2)
-    rtf240, _, _ = run(spec, SimConfig(renderer="tiny", time_step=1 / 240.0), 0, SIM_SECONDS)
+    figures["rtf_cpu_physics_only"] = round(rtf_cpu, 2)
+    rtf240, _, _, _ = run(spec, SimConfig(renderer="tiny", time_step=1 / 240.0), 0, SIM_SECONDS)
     figures["rtf_physics_only_240hz"] = round(rtf240, 2)
     for w, h in ((640, 480), (320, 240)):
         for renderer in ("egl", "tiny"):
             cfg = SimConfig(renderer=renderer, camera_width=w, camera_height=h)
-            rtf, ms, used = run(spec, cfg, 10.0, SIM_SECONDS)
+            rtf, ms, used, rtf_cpu = run(spec, cfg, 10.0, SIM_SECONDS)
             key = f"{used}_{w}x{h}_10hz"
             figures[f"rtf_{key}"] = round(rtf, 2)
+            figures[f"rtf_cpu_{key}"] = round(rtf_cpu, 2)     # sim s per CPU s of this process (load-robust)
             figures[f"render_ms_median_{key}"] = round(ms, 1)
+    figures["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
     figures.update(fidelity())
     figures["goal_met_640x480"] = bool(figures.get("rtf_egl_640x480_10hz", 0) >= 2.0)
     figures["goal_met_320x240"] = bool(figures.get("rtf_egl_320x240_10hz", 0) >= 3.0)
