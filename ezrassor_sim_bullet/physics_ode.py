@@ -299,6 +299,32 @@ def _rot9(R):
     return tuple(float(v) for v in np.asarray(R).ravel())
 
 
+class _OdeRandom:
+    """dWorldQuickStep shuffles its constraint order with ODE's process-wide random generator, so a second
+    simulation in the same process (or two stepped in turn) would not repeat a run. pyode does not wrap
+    dRandSetSeed/dRandGetSeed: call them in the libode that pyode loaded (ctypes opens the same shared object)
+    and keep one generator state per backend. Without libode found, runs stay valid, only not repeatable."""
+
+    def __init__(self, seed=0):
+        import ctypes
+        self.state = int(seed)
+        try:
+            lib = ctypes.CDLL("libode.so.8")
+            self._set, self._get = lib.dRandSetSeed, lib.dRandGetSeed
+            self._set.argtypes = [ctypes.c_ulong]
+            self._get.restype = ctypes.c_ulong
+        except (OSError, AttributeError):
+            self._set = self._get = None
+
+    def enter(self):
+        if self._set is not None:
+            self._set(self.state)
+
+    def leave(self):
+        if self._get is not None:
+            self.state = self._get()
+
+
 # ----------------------------------------------------------------------------------------------------------
 # The backend
 
@@ -306,8 +332,13 @@ class OdeBackend(PhysicsBackend):
     """ODE world: static heightfield + obstacles, rover bodies on hinges; optional PyBullet render client."""
 
     def __init__(self, config=None, renderer="egl", gravity=None, time_step=None, render=None):
-        import ode
+        try:
+            import ode
+        except ImportError as exc:
+            raise ImportError("the ODE backend needs Debian's python3-pyode (scripts/apt-packages.txt) and the "
+                              "project venv with system site packages (source scripts/env.sh)") from exc
         self.ode = ode
+        self._random = _OdeRandom(0)
         self.cfg = copy.deepcopy(config) if config is not None else load_ode_config()
         _validate(self.cfg, "OdeBackend config")
         c = self.cfg
@@ -623,7 +654,9 @@ class OdeBackend(PhysicsBackend):
         self._servo_arms()
         self.ode.collide2(self.rover_space, self.static_space, None, self._near)
         if self._quick:
+            self._random.enter()
             self.world.quickStep(self.time_step)
+            self._random.leave()
         else:
             self.world.step(self.time_step)
         normal = [0.0, 0.0, 0.0, 0.0]

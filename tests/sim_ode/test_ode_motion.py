@@ -166,3 +166,26 @@ def test_contacts_with_obstacles_reported():
                 break
         assert hit and hit[0]["obstacle"] == 0 and hit[0]["normal_force"] >= 0.0
         assert sim.ground_truth().position[0] < box.x - box.size[0] / 2
+
+
+def test_deterministic_per_seed():
+    """Same world and seed: identical pose and IMU, also for two simulations stepped in turn (ODE's quick-step
+    shuffles constraints with a process-wide generator; the backend keeps one state per instance)."""
+    spec = make_world("moon", seed=5, size_m=24.0, cell_m=0.25, texture=False)
+
+    def run(seed):
+        with ode_sim(spec, seed=seed) as sim:
+            drive(sim, 0.3, 0.2, 3.0)
+            return sim.ground_truth().position, sim.read_imu().linear_acceleration
+
+    a, b, c = run(1), run(1), run(2)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[1], c[1])
+    s1, s2 = ode_sim(spec, seed=1), ode_sim(spec, seed=1)
+    for _ in range(30):
+        for s in (s1, s2):
+            s.set_cmd_vel(0.3, 0.2)
+            s.step(0.1)
+    assert np.array_equal(s1.ground_truth().position, a[0]) and np.array_equal(s2.ground_truth().position, a[0])
+    s1.close()
+    s2.close()
