@@ -21,12 +21,13 @@ Pipeline (all numpy, vectorised over the whole image):
 5. Negative obstacles ("hike" scan), only where the near point is within max_obstacle_dist:
    a) the original hike test: gap to the next return larger than min_hole_diameter;
    b) the depression test: a gap of at least min_hole_gap after which the next return lies more than
-      min_hole_depth below the ground level (the lowest centroid within hole_reference_window before the gap)
-      and the returns then climb back by min_hole_depth steeply (steeper than max_angle; the pit's far wall,
-      possibly after a floor) within hole_wall_window, not gently (the hidden far side of a trough behind a
-      crest on rolling terrain, which is unknown ground rather than a pit). A hole's near rim is where the ground vanishes and the next return
-      is on its far wall, below ground level; a rock's shadow also makes a gap, but the ground behind it is not
-      below the ground in front of it; the hidden far side of a trough behind a crest rises gently;
+      min_hole_depth below the ground level (the lowest centroid within hole_reference_window before the gap),
+      and within hole_wall_window after it the returns climb back steeply (a steep rise found by 4., or a climb
+      of min_hole_depth steeper than max_angle): the pit's far wall, possibly after a stretch of floor.
+      A hole's near rim is where the ground vanishes and the next return is on its far wall, below ground
+      level; a rock's shadow also makes a gap, but the ground behind it is not below the ground in front of it;
+      the hidden far side of a trough behind a crest on rolling terrain is below too, but it climbs back gently
+      (unknown ground rather than a pit);
    c) the vanish test: pixels with no return whose ray, continued to the rover's ground plane, would have hit
       the ground within max_obstacle_dist ("shadow" of missing returns, e.g. a drop-off or a pit too deep to
       return); at least vanish_min_pixels of them per beam, the nearest such point no more than
@@ -356,8 +357,8 @@ class ObstacleDetector:
                 with np.errstate(invalid="ignore"):
                     np.minimum.at(zmin, cell, h)
                 zlo = zmin[nz]
-                cand = np.flatnonzero(near & (gap >= cfg.min_hole_gap)
-                                      & (zlo[1:] < zc[:-1] + cfg.hole_reference_window))
+                # necessary condition (the reference below is at most the near return's height)
+                cand = np.flatnonzero(near & (gap >= cfg.min_hole_gap) & (zlo[1:] < zc[:-1] - cfg.min_hole_depth))
                 if cand.size:
                     key = bm * (2.0 * cfg.range_max) + dc         # increasing along the list
                     lo = np.searchsorted(key, key[cand] - cfg.hole_reference_window, side="left")
@@ -366,8 +367,6 @@ class ObstacleDetector:
                     zref = np.minimum.reduceat(np.append(zc, np.inf), idx)[0::2]
                     k = cand + 1
                     deep = zlo[k] < zref - cfg.min_hole_depth
-                    # A pit's far wall climbs back steeply right after the gap; the far side of a trough hidden
-                    # behind a crest rises gently. Small constant loop over offsets, vectorised over candidates.
                     # The far side must climb back steeply (a pit's far wall, possibly after a floor) before it
                     # climbs back gently (the hidden far side of a trough behind a crest). Constant loop over
                     # the following returns, vectorised over candidates, stopping once all are decided.
@@ -388,7 +387,7 @@ class ObstacleDetector:
                     hole[cand[wall]] = True
             if np.any(hole):
                 np.minimum.at(hike, bm[:-1][hole], dp[hole].astype(np.float32))
-        if cfg.enable_vanish_test and no_return is not None and np.any(no_return):          # c) expected ground, no return
+        if cfg.enable_vanish_test and no_return is not None and np.any(no_return):   # c) ground expected, none seen
             hike = np.minimum(hike, self._vanish(no_return, dirs, t, camera_height, ground_normal, bm, dc))
 
         hike = np.where(np.isfinite(hike), np.maximum(hike, np.float32(cfg.range_min)), np.inf)
