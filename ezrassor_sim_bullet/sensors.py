@@ -35,11 +35,34 @@ def vertical_fov_deg(width, height, hfov_rad):
     return math.degrees(2.0 * math.atan(math.tan(hfov_rad / 2.0) * height / width))
 
 
-def T_base_optical():
-    """4x4 pose of depth_camera_optical_frame in base_link."""
-    q_cam = quat_from_rpy(0.0, CAMERA_PITCH, 0.0)
-    q_opt = quat_multiply(q_cam, quat_from_rpy(*OPTICAL_RPY))
-    return transform_matrix(CAMERA_XYZ, q_opt)
+def T_base_optical(urdf_path=None):
+    """4x4 pose of depth_camera_optical_frame in base_link: from the URDF's fixed joints base_link -> ... ->
+    depth_camera_optical_frame when urdf_path is given (what robot_state_publisher will say), else the
+    built-in mount (0.40, 0, 0.35), pitch 15.5 deg."""
+    if urdf_path is None:
+        q_cam = quat_from_rpy(0.0, CAMERA_PITCH, 0.0)
+        q_opt = quat_multiply(q_cam, quat_from_rpy(*OPTICAL_RPY))
+        return transform_matrix(CAMERA_XYZ, q_opt)
+    import xml.etree.ElementTree as ET
+    root = ET.parse(urdf_path).getroot()
+    parent_of = {}
+    for j in root.findall("joint"):
+        o = j.find("origin")
+        xyz = [float(v) for v in (o.get("xyz", "0 0 0") if o is not None else "0 0 0").split()]
+        rpy = [float(v) for v in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+        parent_of[j.find("child").get("link")] = (j.find("parent").get("link"), j.get("type"),
+                                                 transform_matrix(xyz, quat_from_rpy(*rpy)))
+    T = np.eye(4)
+    link = "depth_camera_optical_frame"
+    while link != "base_link":
+        if link not in parent_of:
+            raise ValueError(f"{urdf_path}: no joint chain from base_link to depth_camera_optical_frame")
+        parent, kind, Tj = parent_of[link]
+        if kind != "fixed":
+            raise ValueError(f"{urdf_path}: the camera must hang on fixed joints, {link} has a {kind} joint")
+        T = Tj @ T
+        link = parent
+    return T
 
 
 def depth_from_zbuffer(zbuf, near, far):

@@ -152,7 +152,7 @@ class Simulation:
         self.renderer = getattr(self.backend, "renderer", c.renderer)
         self.K = sensors.camera_intrinsics(c.camera_width, c.camera_height, math.radians(c.camera_hfov_deg),
                                            self.renderer)
-        self.T_base_optical = sensors.T_base_optical()
+        self.T_base_optical = sensors.T_base_optical(c.urdf_path)
         self._proj = sensors.projection_matrix_gl(c.camera_width, c.camera_height, math.radians(c.camera_hfov_deg),
                                                   c.camera_near, c.camera_far)
         self.imu = sensors.ImuModel(c.gravity, c.imu_noise_std, c.imu_orientation_noise_std, self.rng)

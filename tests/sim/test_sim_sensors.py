@@ -29,6 +29,8 @@ def test_projection_and_view_match_pybullet():
     assert np.allclose(sensors.view_matrix_gl(T), ref, atol=1e-6)
     # camera mount of the URDF: 0.40 m forward, 0.35 m up, looking 15.5 deg down
     Tb = sensors.T_base_optical()
+    from ezrassor_sim_bullet.world import DEFAULT_URDF
+    assert np.allclose(sensors.T_base_optical(DEFAULT_URDF), Tb, atol=1e-6)    # what the URDF (tf) says
     assert np.allclose(Tb[:3, 3], (0.40, 0.0, 0.35))
     assert math.degrees(math.asin(-Tb[2, 2])) == pytest.approx(15.5, abs=0.01)
 
