@@ -290,11 +290,6 @@ def ray_aabb_mask(origins, ends, boxes):
     return enter <= leave
 
 
-def _ode_quat(q_xyzw):
-    x, y, z, w = q_xyzw
-    return (float(w), float(x), float(y), float(z))
-
-
 def _rot9(R):
     return tuple(float(v) for v in np.asarray(R).ravel())
 
@@ -507,7 +502,6 @@ class OdeBackend(PhysicsBackend):
                                       "link": joint_name_of_body.get(name, "base_link"), "urdf_link": link}
                 self._aabb_geoms.append((g, ROVER_HANDLE))
         self.hinges = {}
-        self._hinge_axis_local = {}
         for h in self._hinges_def:
             j = ode.HingeJoint(self.world)
             # body1 = child: ODE's hinge angle and rate are body1 relative to body2, i.e. the URDF convention
@@ -521,13 +515,11 @@ class OdeBackend(PhysicsBackend):
             j.setParam(P_FMAX, 0.0)
             j.setFeedback(True)
             self.hinges[h["name"]] = j
-            self._hinge_axis_local[h["name"]] = h["axis"]
         self._wheel_joints = [self.hinges[n] for n in WHEELS]
         damping = float(self.cfg["wheel_motor_damping"])
         if damping > 0:      # motor row CFM = 1 / damping: torque = damping * (target - rate), capped at FMax
             for j in self._wheel_joints:
                 j.setParam(P_CFM, 1.0 / damping)
-        self._wheel_bodies = [self.bodies[h["child"]] for n in WHEELS for h in self._hinges_def if h["name"] == n]
         self._servo = {}     # joint name -> (target, max_velocity, max_force)
         self.rover = ROVER_HANDLE
         if self._render is not None:
@@ -549,11 +541,9 @@ class OdeBackend(PhysicsBackend):
             body.enable()
         for name, j in self.hinges.items():
             j.setParam(P_VEL, 0.0)
-        self._servo = {n: (t, v, f) for n, (t, v, f) in self._servo.items() if n not in angles}
-        for n in ARMS:
+        for n, (_, vmax, fmax) in list(self._servo.items()):   # position-servoed joints hold their new angle
             if n in angles:
-                t = self._servo.get(n, (None, 1.0, 0.0))
-                self._servo[n] = (float(angles[n]), t[1], t[2])
+                self._servo[n] = (float(angles[n]), vmax, fmax)
         self._release_contacts()
         self._normal = [0.0] * 4
 
