@@ -132,3 +132,22 @@ def test_texture_lies_where_the_grid_says(renderer):
     assert rgb[15, 55, 0] > 150 and rgb[15, 55, 2] < 60       # top right = (+x, +y): red
     assert rgb[45, 25, 2] > 150 and rgb[45, 25, 0] < 60       # bottom left = (-x, -y): blue
     assert abs(int(rgb[15, 25, 0]) - int(rgb[15, 25, 2])) < 20   # (-x, +y): grey
+
+
+def test_rover_out_of_its_own_view_with_arms_raised():
+    """Default pose (arms 1.65 rad): every depth pixel is ground; arm lowered level: the drum fills the bottom."""
+    spec = make_world("flat", seed=0, size_m=20.0, texture=False)
+    with Simulation(spec, SimConfig(renderer="tiny", camera_width=160, camera_height=120)) as sim:
+        sim.step(1.0)
+        f = sim.render_rgbd()
+        K, T = f.K, f.T_world_optical
+        vv, uu = np.mgrid[0:120, 0:160]
+        rays = np.stack([(uu - K[0, 2]) / K[0, 0], (vv - K[1, 2]) / K[1, 1], np.ones_like(uu, float)], -1)
+        pts = (rays * f.depth[..., None]).reshape(-1, 3) @ T[:3, :3].T + T[:3, 3]
+        fin = np.isfinite(pts[:, 2])
+        assert fin.mean() > 0.5 and np.max(np.abs(pts[fin, 2])) < 0.01
+        sim.set_arm_positions(front=0.0)
+        sim.step(3.0)
+        low = sim.render_rgbd()
+    bottom = low.depth[-10:]
+    assert np.nanmedian(bottom) < 0.5          # the drum, closer than the ground (0.65 m at the bottom row)
