@@ -120,7 +120,7 @@ def test_moon_regolith_false_positive_rate():
                                         spec.obstacles, spec.height_at,
                                         angle_span=(det.layout.angle_min, det.layout.angle_max)))
     total = sum_counts(per_frame)
-    # measured: 0.0 % of beams without the original's 3 m hike test (slope, depression and vanish tests),
+    # measured: 0.47 % of beams without the original's 3 m hike test (slope, depression and vanish tests),
     # 9.4 % with it (long shadows behind crests of the 0.35 m-rms rolling terrain count as "holes" there)
     assert rates(total["ours_without_hike"])["fp_beam_rate"] <= 0.01
     assert rates(total["combined"])["fp_beam_rate"] <= 0.15
@@ -138,8 +138,9 @@ def test_hazard_field_recall():
                                             angle_span=(det.layout.angle_min, det.layout.angle_max)))
     res = rates(sum_counts(per_frame)["combined"])
     assert res["rocks_visible"] >= 15 and res["holes_visible"] >= 6, res
-    # measured over 3 seeds x 8 views: rock recall 0.92-1.0 (rocks >= 0.15 m high, near edge 0.8-3.7 m),
-    # hole recall 1.0, false-positive beams <= 0.1 %
+    # measured (these 2 seeds x 6 views): rock recall 26/26 (rocks >= 0.15 m high, near edge 0.8-3.7 m, first on
+    # >= 2 beams), hole recall 12/12, false-positive beams 0.16 %; the benchmark's 4 other seeds x 8 views:
+    # rocks 0.969 of 65, holes 0.966 of 29
     assert res["rock_recall"] >= 0.85, res
     assert res["hole_recall"] >= 0.9, res
     assert res["fp_beam_rate"] <= 0.01, res
