@@ -293,14 +293,15 @@ class ObstacleDetector:
         # Counting sort: cell id = beam * nd + distance cell, so sorted cell ids are "group by beam, sort by
         # distance". Unused pixels go to a dump cell past the end.
         with np.errstate(invalid="ignore", over="ignore"):       # garbage in unused pixels is masked out
-            cell = np.where(use, beam.astype(np.int32) * nd + (d * np.float32(1.0 / res)).astype(np.int32),
+            # int64 ids and float64 weights: np.bincount's int32/float32 path was 10x slower here
+            cell = np.where(use, beam.astype(np.int64) * nd + (d * np.float32(1.0 / res)).astype(np.int64),
                             self._dump)
         ncell = self._dump + 1
         cnt = np.bincount(cell, minlength=ncell)[:-1]
         nz = np.flatnonzero(cnt)                          # non-empty cells in (beam, distance) order
         c = cnt[nz]
-        zc = np.bincount(cell, weights=h, minlength=ncell)[nz] / c
-        dc = np.bincount(cell, weights=d, minlength=ncell)[nz] / c
+        zc = np.bincount(cell, weights=h.astype(np.float64), minlength=ncell)[nz] / c
+        dc = np.bincount(cell, weights=d.astype(np.float64), minlength=ncell)[nz] / c
         bm = nz // nd
         kb = nz - bm * nd
         M = nz.size
