@@ -35,3 +35,5 @@ body:                      # every other rover link (chassis box, arms, drums) <
   kp: 1.0e7                # contact stiffness N/m
   kd: 1.0                  # contact damping N*s/m
 obstacle_mu: 1.0           # friction of boxes and boulders (combined with a link's mu by min(), as Gazebo does)
+terrain_mu: null           # terrain friction; null = the world's (WorldSpec.friction, 1.0). The original's Gazebo
+                           #   worlds used 0.01 (tile_test; the rover barely drives) and 30/100 (park_ranger)

@@ -86,12 +86,15 @@ def _merge(base, extra, where):
 def _validate(cfg, where):
     need = ("time_step", "gravity", "solver", "quick_iterations", "erp", "cfm", "contact_surface_layer",
             "contact_max_correcting_vel", "max_contacts", "heightfield_thickness", "sphere_wheels",
-            "boulder_shape", "arm_position_gain", "wheel_motor_damping", "render", "wheel", "body", "obstacle_mu")
+            "boulder_shape", "arm_position_gain", "wheel_motor_damping", "render", "wheel", "body", "obstacle_mu",
+            "terrain_mu")
     missing = [k for k in need if k not in cfg]
     if missing:
         raise ValueError(f"{where}: missing ODE parameters {missing}")
     if not (0 < float(cfg["time_step"]) <= 0.05):
         raise ValueError(f"{where}: time_step must be in (0, 0.05] s, got {cfg['time_step']}")
+    if cfg["terrain_mu"] is not None and float(cfg["terrain_mu"]) < 0:
+        raise ValueError(f"{where}: terrain_mu must be >= 0 or null")
     if float(cfg["wheel_motor_damping"]) < 0:
         raise ValueError(f"{where}: wheel_motor_damping must be >= 0 (0 = rigid motor)")
     if cfg["solver"] not in ("quick", "step"):
@@ -412,7 +415,7 @@ class OdeBackend(PhysicsBackend):
         dil = np.max([pad[a:a + cmax.shape[0], b:b + cmax.shape[1]] for a in range(3) for b in range(3)], axis=0)
         self._grid = {"h": h, "cell": float(cell_m), "origin": (float(origin_xy[0]), float(origin_xy[1])),
                       "margin": float(twist.max()) / 4.0 + 1e-3, "upper": dil}
-        self.terrain_mu = float(friction)
+        self.terrain_mu = float(friction if self.cfg["terrain_mu"] is None else self.cfg["terrain_mu"])
         self._static[geom] = (TERRAIN_HANDLE, self.terrain_mu)
         if self._render is not None:
             self._render.add_terrain(heights, cell_m, origin_xy, texture, friction)

@@ -189,3 +189,16 @@ def test_deterministic_per_seed():
     assert np.array_equal(s1.ground_truth().position, a[0]) and np.array_equal(s2.ground_truth().position, a[0])
     s1.close()
     s2.close()
+
+
+def test_gazebo_tile_test_friction_override(flat):
+    """terrain_mu 0.01 (the original tile_test world's surface) through the YAML override: friction is
+    min(wheel, terrain) like Gazebo, so the wheels spin and the rover covers < 10 % of the commanded 0.9 m."""
+    with make_ode_simulation(flat, SimConfig(renderer="tiny"), overrides={"terrain_mu": 0.01}, render=False) as sim:
+        sim.step(0.5)
+        x0 = sim.ground_truth().position[0]
+        drive(sim, 0.3, 0.0, 3.0)
+        moved = sim.ground_truth().position[0] - x0
+        odo = sim.read_wheel_odometry().distance
+    print(f"ODE terrain mu 0.01: moved {moved:.3f} m, wheel odometry {odo:.3f} m")
+    assert abs(moved) < 0.09 and odo > 0.5
