@@ -42,9 +42,7 @@ def trials(n_cells, cell_m, kind, n_trials, condition="nominal"):
         h, c, o = lunar_dem(1000 + t, n_cells, cell_m)
         pr = ParkRanger(h, c, o, ParkRangerConfig(likelihood=kind, seed=t))
         rng = np.random.default_rng(t)
-        t0 = time.perf_counter()
-        ests, truth = run_trial(pr, h, c, o, rng, steps=10, **CONDITIONS[condition])
-        t_upd.append((time.perf_counter() - t0) / 10.0)
+        ests, truth = run_trial(pr, h, c, o, rng, steps=10, timings=t_upd, **CONDITIONS[condition])
         e = ests[-1]
         err = math.hypot(e.x - truth[-1, 0], e.y - truth[-1, 1])
         if err <= 2.0:
@@ -92,7 +90,12 @@ def pass_ms(n_cells, cell_m, kind):
         m._cache.clear()                  # include the DEM rotation in every pass
         m.particle_loglik(pr.xy, heading, local, mask, kind=kind)
     ms = median_ms(one, repeats=3 if n_cells > 300 else 10, warmup=1)
-    return ms, (h, c, o, pr.grid, local, mask, heading)
+    reps = 3 if n_cells > 300 else 10
+    c0 = time.process_time()
+    for _ in range(reps):
+        one()
+    cpu = (time.process_time() - c0) / reps * 1000.0
+    return (ms, cpu), (h, c, o, pr.grid, local, mask, heading)
 
 
 def local_dem_ms():
@@ -187,9 +190,10 @@ def main():
                 sys.stdout.flush()
     for kind in LIKELIHOODS:
         for n in (129, 513):
-            ms, ctx = pass_ms(n, 1.0, kind)
+            (ms, cpu), ctx = pass_ms(n, 1.0, kind)
             fig[f"pass_{kind}_{n}_ms"] = round(ms, 1)
-            print(f"one {kind} likelihood pass on {n}x{n}: {ms:.1f} ms")
+            fig[f"pass_{kind}_{n}_cpu_ms"] = round(cpu, 1)
+            print(f"one {kind} likelihood pass on {n}x{n}: {ms:.1f} ms wall, {cpu:.1f} ms CPU")
             if kind == "hist":
                 base = baseline_pass_ms(*ctx)
                 fig[f"pass_baseline_loop_{n}_ms"] = round(base, 1)
@@ -201,6 +205,7 @@ def main():
     fig["local_dem_640x480_ms"] = round(ms, 1)
     fig["local_dem_640x480_points"] = nv
     print(f"local DEM from a 640x480 depth frame ({nv} points): {ms:.1f} ms")
+    fig["load_average_1min"] = round(os.getloadavg()[0], 2)     # the machine is shared: wall times vary
     write_result("park_ranger", fig)
 
 

@@ -1,5 +1,6 @@
 """Shared helpers for the Park Ranger tests, benchmark and figure: lunar DEMs, synthetic views, trajectories."""
 import math
+import time
 
 import numpy as np
 
@@ -75,7 +76,7 @@ def trajectory(h, cell_m, origin, rng, steps, step_m=2.0, margin_m=12.0):
 
 
 def run_trial(pr, h, cell_m, origin, rng, steps=10, step_m=2.0, odom_noise_frac=0.0, heading_err_deg=0.0,
-              view_noise_m=0.03, callback=None, bad_views=()):
+              view_noise_m=0.03, callback=None, bad_views=(), timings=None):
     """Drive a random trajectory; feed the filter odometry (with drift) and synthetic local DEMs aligned to
     the odometry heading. Returns (list of Estimates, truth (steps, 3))."""
     truth = trajectory(h, cell_m, origin, rng, steps, step_m)
@@ -98,7 +99,10 @@ def run_trial(pr, h, cell_m, origin, rng, steps=10, step_m=2.0, odom_noise_frac=
         else:
             local, mask = synthetic_view(h, cell_m, origin, pr.grid, x, y, yaw, rng, noise_m=view_noise_m,
                                          view_yaw=odom_yaw)
+        t0 = time.perf_counter()
         est = pr.update(odom, odom_yaw, local, mask)
+        if timings is not None:
+            timings.append(time.perf_counter() - t0)
         ests.append(est)
         if callback:
             callback(k, pr, est, truth[k])
