@@ -286,7 +286,8 @@ def _finish(spec, rng, texture=True):
     return spec
 
 
-def world_flat(seed=0, size_m=40.0, cell_m=0.25, texture=True):
+def world_flat(seed=0, size_m=40.0, cell_m=1.0, texture=True):
+    """Flat ground, size_m square; coarse cells (the surface is exact anyway, fewer triangles render faster)."""
     rng = np.random.default_rng(seed)
     nx, ny, origin = _grid(size_m, size_m, cell_m)
     spec = WorldSpec("flat", seed, np.zeros((ny, nx)), cell_m, origin, start=(0.0, 0.0, 0.0))
