@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Idempotent set-up on a fresh Debian 12 machine: Debian ROS packages, a venv with pinned PyPI packages,
-# and a catkin workspace (build/ws) that links this repo as its src package. A second run takes seconds.
+# and a catkin workspace (.catkin_ws) that links this repo as its src package. A second run takes seconds.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 VENV="$ROOT/.venv"
-WS="$ROOT/build/ws"
+WS="$ROOT/.catkin_ws"   # hidden on purpose: roslib's file search (rosrun, roslaunch pkg file) skips dot-dirs;
+                        # a visible workspace inside the repo makes it loop through the src link
 
 log() { echo "[setup] $*"; }
 
