@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """obstacle_detection node: analytic depth frames + camera_info + mount tf + imu in, three LaserScans out.
 Checks the box range against ground truth, the frame/layout, levelling from the imu, the all-NaN frame, stale
-frames, and the levelled frame on tf."""
+frames, and the levelled frame on tf. With ~mode "cloud" the frames go out as organised PointCloud2 and the
+attitude comes from tf odom -> base_link instead of the imu."""
 import math
 import os
 import sys
@@ -12,7 +13,7 @@ import numpy as np
 import rospy
 import rostest
 import tf2_ros
-from sensor_msgs.msg import CameraInfo, Image, Imu, LaserScan
+from sensor_msgs.msg import CameraInfo, Image, Imu, LaserScan, PointCloud2
 
 HERE = os.path.dirname(os.path.realpath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "obstacle_detection"))
@@ -32,7 +33,12 @@ class ObstacleNode(unittest.TestCase):
         cls.scans = {}
         for name in ("combined", "hike", "slope"):
             rospy.Subscriber(f"obstacle_detection/{name}", LaserScan, cls._store(name), queue_size=10)
-        cls.depth_pub = rospy.Publisher("depth/image_raw", Image, queue_size=1)
+        cls.mode = rospy.get_param("~mode", "depth")
+        if cls.mode == "cloud":
+            cls.depth_pub = rospy.Publisher("depth/points", PointCloud2, queue_size=1)
+        else:
+            cls.depth_pub = rospy.Publisher("depth/image_raw", Image, queue_size=1)
+        cls.tf_pub = tf2_ros.TransformBroadcaster()
         cls.info_pub = rospy.Publisher("depth/camera_info", CameraInfo, queue_size=1, latch=True)
         cls.imu_pub = rospy.Publisher("imu", Imu, queue_size=5)
         cls.static = tf2_ros.StaticTransformBroadcaster()
@@ -60,10 +66,18 @@ class ObstacleNode(unittest.TestCase):
         for _ in range(n):
             now = rospy.Time.now()
             stamp = now - rospy.Duration(age)
-            self.imu_pub.publish(rc.make_imu(quat_from_rpy(0.0, math.radians(pitch_deg), 0.3), [0, 0, 0],
-                                             [0, 0, 1.62], now, "imu_link", orientation_cov=np.eye(3) * 1e-4))
-            rospy.sleep(0.02)
-            self.depth_pub.publish(rc.numpy_to_image(depth, "32FC1", stamp, OPTICAL))
+            q = quat_from_rpy(0.0, math.radians(pitch_deg), 0.3)
+            if self.mode == "cloud":
+                self.tf_pub.sendTransform(rc.make_transform("odom", "base_link", [1.0, 2.0, 0.0], q, stamp))
+                rospy.sleep(0.02)
+                u, v = np.meshgrid(np.arange(W), np.arange(H))
+                pts = np.stack([(u - K[0, 2]) / K[0, 0] * depth, (v - K[1, 2]) / K[1, 1] * depth, depth], axis=-1)
+                self.depth_pub.publish(rc.xyz_to_pointcloud2(pts, stamp, OPTICAL))
+            else:
+                self.imu_pub.publish(rc.make_imu(q, [0, 0, 0], [0, 0, 1.62], now, "imu_link",
+                                                 orientation_cov=np.eye(3) * 1e-4))
+                rospy.sleep(0.02)
+                self.depth_pub.publish(rc.numpy_to_image(depth, "32FC1", stamp, OPTICAL))
             stamps.append(stamp)
             rospy.sleep(period)
         return stamps
@@ -105,7 +119,7 @@ class ObstacleNode(unittest.TestCase):
         tf = self.tf_buffer.lookup_transform("base_link", "depth_camera_level", rospy.Time(0), rospy.Duration(2))
         self.assertAlmostEqual(tf.transform.translation.x, CAM_IN_BASE[0], places=4)
 
-    def test_2_pitched_rover_levelled_from_imu(self):
+    def test_2_pitched_rover_levelled_from_attitude(self):
         scene = Scene(rover_pitch_deg=10.0, base_xyz=(0, 0, 0.25))
         depth = scene.render()
         stamps = self.play(depth, pitch_deg=10.0)
