@@ -90,6 +90,46 @@ def test_turn_in_place_matches_command(flat):
     assert odom_w > 0.5          # skid steering: the wheels turn faster than the body yaws
 
 
+def test_arc_matches_command(flat):
+    """0.2 m/s with 0.25 rad/s for 6 s (0.8 m radius). Heading change within 6 % (the PyBullet bound). The chord:
+    with Gazebo's isotropic wheel friction (mu2 = mu = 0.8, slip2 0) the wheels scrub sideways with ~2 N*m,
+    which the simulator's regolith model reads as traction (outer wheels ~20 % slip), so the arc comes out
+    ~12 % short: bound 15 %. Contact physics alone (regolith model off) gives the chord within 6 %."""
+    def arc(**cfg):
+        with ode_sim(flat, **cfg) as sim:
+            sim.step(0.5)
+            drive(sim, 0.2, 0.0, 1.0)
+            g0 = sim.ground_truth()
+            drive(sim, 0.2, 0.25, 6.0)
+            g1 = sim.ground_truth()
+        dyaw = math.atan2(math.sin(g1.yaw - g0.yaw), math.cos(g1.yaw - g0.yaw))
+        return dyaw, np.hypot(*(g1.position[:2] - g0.position[:2]))
+
+    expected = 2 * 0.8 * math.sin(0.25 * 6.0 / 2)
+    dyaw, chord = arc()
+    dyaw_c, chord_c = arc(slip_enabled=False)
+    print(f"ODE arc: dyaw {dyaw:.3f} rad of 1.500, chord {chord:.3f} m of {expected:.3f}; "
+          f"regolith model off: dyaw {dyaw_c:.3f}, chord {chord_c:.3f}")
+    assert dyaw == pytest.approx(0.25 * 6.0, rel=0.06)
+    assert chord == pytest.approx(expected, rel=0.15)
+    assert dyaw_c == pytest.approx(0.25 * 6.0, rel=0.06)
+    assert chord_c == pytest.approx(expected, rel=0.06)
+
+
+def test_watchdog_stops_rover(flat):
+    """One 0.4 m/s command then silence: moves only while the command is fresh (0.5 s), then stops."""
+    with ode_sim(flat, cmd_timeout=0.5) as sim:
+        sim.step(0.5)
+        x0 = sim.ground_truth().position[0]
+        sim.set_cmd_vel(0.4, 0.0)
+        sim.step(3.0)
+        g = sim.ground_truth()
+        assert abs(g.linear_velocity[0]) < 0.01
+        assert 0.05 < g.position[0] - x0 < 0.4 * 0.5 + 0.1
+        drive(sim, 0.4, 0.0, 1.0)
+        assert sim.ground_truth().linear_velocity[0] > 0.3
+
+
 def test_open_loop_turn_efficiency(flat):
     """Without the yaw-rate loop the skid turn delivers only part of the kinematic rate: report it (between
     10 % and 100 %, turning the commanded way)."""
