@@ -422,6 +422,55 @@ def world_dem(seed=0, dem=None, path=None, cell_m=None, start=None, goal=None, m
     return _finish(spec, rng, texture)
 
 
+def export_world(spec, directory):
+    """Write the ground truth of `spec` to a directory: dem.png (+ dem.png.json, terrain.dem format, exact to
+    (hmax - hmin) / 65534), world.json (name, seed, start, goal, cell, origin, obstacles). Returns the paths."""
+    import json
+    import os
+    from ezrassor_autonomy.terrain import dem as demio
+    os.makedirs(directory, exist_ok=True)
+    dem_path = demio.save_dem(os.path.join(directory, "dem.png"), demio.Dem(spec.heights, spec.cell_m,
+                                                                               spec.origin_xy))
+    obstacles = []
+    for o in spec.obstacles:
+        d = {"kind": o.kind, "x": o.x, "y": o.y, "z": o.z, "yaw": o.yaw}
+        for key in ("size", "radius", "depth", "rim_height"):
+            v = getattr(o, key)
+            if v is not None and (key != "rim_height" or o.kind == "crater"):
+                d[key] = list(v) if key == "size" else float(v)
+        if o.vertices is not None:
+            d["vertices"] = np.round(o.vertices, 5).tolist()
+        obstacles.append(d)
+    meta = {"name": spec.name, "seed": spec.seed, "start": list(spec.start),
+            "goal": list(spec.goal) if spec.goal is not None else None, "cell_m": spec.cell_m,
+            "origin_xy": list(spec.origin_xy), "dem": os.path.basename(dem_path), "obstacles": obstacles}
+    json_path = os.path.join(directory, "world.json")
+    with open(json_path, "w") as fh:
+        json.dump(meta, fh, indent=1)
+    return dem_path, json_path
+
+
+def load_exported_world(directory, texture=True):
+    """Read back export_world's files as a WorldSpec (heights quantised by the 16-bit DEM)."""
+    import json
+    import os
+    from ezrassor_autonomy.terrain import dem as demio
+    with open(os.path.join(directory, "world.json")) as fh:
+        meta = json.load(fh)
+    dem = demio.load_dem(os.path.join(directory, meta["dem"]))
+    obstacles = []
+    for d in meta["obstacles"]:
+        d = dict(d)
+        if "size" in d:
+            d["size"] = tuple(d["size"])
+        if "vertices" in d:
+            d["vertices"] = np.asarray(d["vertices"], dtype=float)
+        obstacles.append(Obstacle(**d))
+    spec = WorldSpec(meta["name"], meta["seed"], dem.heights, dem.cell_m, dem.origin_xy, obstacles,
+                     start=tuple(meta["start"]), goal=tuple(meta["goal"]) if meta["goal"] else None)
+    return _finish(spec, np.random.default_rng(meta["seed"]), texture)
+
+
 def make_world(name, seed=0, **kwargs):
     """Build a named world: flat, box_hole, slope (slope_deg=15), course50, moon (size_m, cell_m), dem (path)."""
     builders = {"flat": world_flat, "box_hole": world_box_hole, "slope": world_slope,

@@ -69,3 +69,18 @@ def test_dem_world_heights(tmp_path, dem):
     assert np.max(np.abs(rel - (dem.heights - dem.heights[0, 0]))) < 1e-3
     xmin, xmax, ymin, ymax = spec.extent
     assert xmin == pytest.approx(-xmax) and ymin == pytest.approx(-ymax)
+
+
+def test_export_and_reload_world_ground_truth(tmp_path):
+    from ezrassor_sim_bullet.terrain_gen import export_world, load_exported_world
+    spec = make_world("moon", seed=2, size_m=24.0, texture=False)
+    export_world(spec, str(tmp_path))
+    back = load_exported_world(str(tmp_path), texture=False)
+    span = float(spec.heights.max() - spec.heights.min())
+    assert np.max(np.abs(back.heights - spec.heights)) <= span / 65534 + 1e-6
+    assert back.cell_m == spec.cell_m and back.origin_xy == pytest.approx(spec.origin_xy)
+    assert back.start == pytest.approx(spec.start) and back.goal == pytest.approx(spec.goal)
+    assert [(o.kind, o.x, o.y, o.radius) for o in back.obstacles] == \
+        [(o.kind, o.x, o.y, o.radius) for o in spec.obstacles]
+    b0 = next(o for o in back.obstacles if o.kind == "boulder")
+    assert b0.vertices.shape[1] == 3
