@@ -7,6 +7,7 @@ Baseline (the original EZ-RASSOR 2.0, anchors.md): ~0.2 m error before moving, ~
 import argparse
 import math
 import os
+import pickle
 import sys
 import time
 
@@ -83,7 +84,10 @@ def main():
     ekf_rates = []
     for seed in args.seeds:
         t0 = time.time()
+        os.makedirs(OUT_DIR, exist_ok=True)
         log = C.record_course(seed=seed, backends=BACKENDS, max_distance=20.0 if args.quick else None)
+        with open(os.path.join(OUT_DIR, f"odometry_log_seed{seed}.pkl"), "wb") as fh:
+            pickle.dump(log, fh)          # for offline replays (tuning without re-driving the course)
         print(f"seed {seed}: {log['truth'][-1, 7]:.1f} m in {log['truth'][-1, 0]:.0f} s sim, "
               f"recorded in {time.time() - t0:.0f} s wall")
         runs = {"raw_wheel": C.raw_wheel_curve(log)}

@@ -35,15 +35,21 @@ keyframe_min_tracked: 120
 keyframe_distance: 0.15
 keyframe_angle_deg: 10.0
 # Covariance model: pixel noise (px), and floors of the per-frame translation (m) / rotation (rad) sigma.
-pixel_sigma: 0.7
-min_translation_sigma: 0.003
-min_rotation_sigma: 0.002
+# Calibrated on course50 frames (bench_odometry: mean per-frame error 0.8 mm, 0.025 deg at 320x240): the
+# floors are about twice the measured per-axis error, so the EKF weighs VO above slipping wheels.
+pixel_sigma: 0.35
+min_translation_sigma: 0.0015
+min_rotation_sigma: 0.001
 # A frame-to-frame jump beyond these is refused as a failure (m, deg).
 max_translation_per_frame: 0.5
 max_rotation_per_frame_deg: 30.0
 # cv2.Odometry backends only: median filter on depth (0, 3 or 5 px); without it cv2.Odometry reports
 # success with zero motion on noisy depth.
 cv_depth_median: 5
+# cv2.Odometry backends only: fixed per-frame sigma of translation (m) and rotation (rad) for the covariance
+# (it reports no inliers); its measured mean error on course50 frames.
+cv_translation_sigma: 0.008
+cv_rotation_sigma: 0.0015
 
 # Frames of the published odometry: pose of base_frame_id in odom_frame_id (the base pose at the first frame).
 odom_frame_id: visual_odom

@@ -49,14 +49,18 @@ class VoParams:
     keyframe_min_tracked: int = 120    # track fewer than this: next frame is a keyframe
     keyframe_distance: float = 0.15    # m since keyframe
     keyframe_angle_deg: float = 10.0   # deg since keyframe
-    pixel_sigma: float = 0.7           # px, used for the covariance
-    min_translation_sigma: float = 0.003   # m, covariance floor per frame
-    min_rotation_sigma: float = 0.002      # rad
+    pixel_sigma: float = 0.35          # px, used for the covariance
+    min_translation_sigma: float = 0.0015  # m, covariance floor per frame
+    min_rotation_sigma: float = 0.001      # rad
     max_translation_per_frame: float = 0.5   # m; larger jumps are refused
     max_rotation_per_frame_deg: float = 30.0
     # cv2.Odometry backends only: median filter (3 or 5 px, 0 = off) on depth before odometry. Without it
     # cv2.Odometry returns success with an identity motion on depth with z^2 noise (seen on simulator frames).
     cv_depth_median: int = 5
+    # cv2.Odometry gives no inlier statistics: a fixed per-frame sigma, set to its measured mean error on
+    # course50 frames (bench_odometry: 8 mm, 0.06 deg at 320x240)
+    cv_translation_sigma: float = 0.008
+    cv_rotation_sigma: float = 0.0015
 
     @classmethod
     def from_dict(cls, p):
@@ -316,7 +320,7 @@ class CvOdometryBackend:
         # (src) camera, so its inverse maps keyframe points into the current camera, as the front end expects.
         T = np.asarray(Rt, np.float64)
         out.update(ok=True, T=T, status="ok",
-                   cov=np.diag([self.p.min_translation_sigma ** 2 * 4] * 3 + [self.p.min_rotation_sigma ** 2 * 4] * 3))
+                   cov=np.diag([self.p.cv_translation_sigma ** 2] * 3 + [self.p.cv_rotation_sigma ** 2] * 3))
         return out
 
 
