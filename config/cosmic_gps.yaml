@@ -38,5 +38,5 @@ solver:
   fov_blind_min_deg: 10.0     # FOV-blind search range (horizontal FOV, degrees)
   fov_blind_max_deg: 45.0
   fov_blind_step: 0.03        # relative focal tolerance per FOV hypothesis (hypotheses spaced 2x this)
-  fov_blind_n_bright: 5       # FOV-blind: first pass uses triangles of this many brightest stars (then n_bright)
+  fov_blind_n_bright: 5       # FOV-blind: triangles of these brightest stars first (then of n_bright)
   catalog_path: /usr/share/xplanet/stars/BSC  # Yale BSC from Debian's xplanet package

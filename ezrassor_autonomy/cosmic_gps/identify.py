@@ -140,6 +140,11 @@ def _sep(p, q):
     return 2.0 * np.arcsin(np.clip(np.linalg.norm(p - q, axis=-1) / 2.0, 0.0, 1.0))
 
 
+def triangle_order(n_bright):
+    """Triangles of the n_bright brightest stars, breadth-first: (0,1,2), (0,1,3), (0,2,3), (1,2,3), (0,1,4), ..."""
+    return [(i, j, k) for k in range(2, n_bright) for j in range(1, k) for i in range(0, j)]
+
+
 def identify(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol=0.0, n_bright=8, verify_mag=None,
              false_alarm=1e-6, min_matches=5, max_candidates=20000, path=DEFAULT_BSC_PATH):
     """Identify image stars given normalised coordinates (brightest first).  None if nothing verifies.
@@ -147,10 +152,20 @@ def identify(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol=0.0, n_bright=8, 
     rel_tol > 0 is the FOV-blind mode: the focal length is only known to +-rel_tol (relative); each candidate's
     own scale is estimated from its triangle before verification.
     """
+    return identify_counted(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol, triangle_order(n_bright),
+                            verify_mag, false_alarm, min_matches, max_candidates, path)[0]
+
+
+def identify_counted(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol, triangles, verify_mag=None,
+                     false_alarm=1e-6, min_matches=5, max_candidates=20000, path=DEFAULT_BSC_PATH, tried0=0):
+    """identify() over the given triangles; returns (Identification or None, candidates tried so far).
+
+    tried0: candidates already tried by earlier calls for the same image (the look-elsewhere factor of the
+    false-alarm estimate counts them all)."""
     xy_norm = np.asarray(xy_norm, dtype=np.float64)
     n_img = len(xy_norm)
     if n_img < 3:
-        return None
+        return None, tried0
     cat = load_bsc(path)
     cam_vecs = rays(xy_norm)
     table = pair_table(round(mag_limit, 2), round(max_sep_deg, 1), path)
@@ -159,48 +174,47 @@ def identify(xy_norm, mag_limit, max_sep_deg, tol_rad, rel_tol=0.0, n_bright=8, 
     # probability that one image star lands within tol of some verification star by chance
     p_star = min(1.0, n_ver / (4.0 * math.pi) * math.pi * tol_rad * tol_rad)
     lam = max(n_img - 3, 0) * p_star
-    nb = min(n_bright, n_img)
-    tried = 0
-    for k in range(2, nb):
-        for j in range(1, k):
-            for i in range(0, j):
-                tri = [i, j, k]
-                v3 = cam_vecs[tri]
-                theta = _sep(v3[[0, 0, 1]], v3[[1, 2, 2]])
-                if theta.min() < 20.0 * tol_rad:      # too short a side to constrain anything
-                    continue
-                cand = triangle_candidates(table, cat.xyz, v3, tol_rad + rel_tol * theta)
-                if len(cand) == 0:
-                    continue
-                tried += len(cand)
-                if rel_tol > 0:
-                    th_cat = _sep(cat.xyz[cand[:, [0, 0, 1]]], cat.xyz[cand[:, [1, 2, 2]]])
-                    ratio = th_cat / theta[None, :]
-                    scale = ratio.mean(axis=1)
-                    # the three sides must agree on one scale (the triangle's shape is scale-free)
-                    consistent = np.all(np.abs(ratio - scale[:, None]) <= 2.0 * tol_rad / theta[None, :], axis=1)
-                    cand, scale = cand[consistent], scale[consistent]
-                    if len(cand) == 0:
-                        continue
-                    vk = rays(xy_norm, scale)                          # (K, N, 3)
-                    R = wahba_batch(vk[:, tri], cat.xyz[cand])
-                    sky = np.einsum("kij,knj->kni", R, vk)
-                else:
-                    scale = np.ones(len(cand))
-                    R = wahba_batch(np.broadcast_to(v3, (len(cand), 3, 3)), cat.xyz[cand])
-                    sky = np.einsum("kij,nj->kni", R, cam_vecs)
-                d, jj = tree.query(sky.reshape(-1, 3), distance_upper_bound=float(_chord(tol_rad)))
-                ok = np.isfinite(d).reshape(sky.shape[:2])
-                jj = jj.reshape(sky.shape[:2])
-                n_match = ok.sum(axis=1)
-                m = int(np.argmax(n_match))
-                extra = int(n_match[m]) - 3
-                pfa = float(poisson.sf(extra - 1, lam)) * max(tried, 1) if extra > 0 else 1.0
-                if n_match[m] >= min_matches and pfa < false_alarm:
-                    img_idx = np.flatnonzero(ok[m])
-                    cat_idx = jj[m][ok[m]]
-                    _, first = np.unique(cat_idx, return_index=True)   # one image star per catalogue star
-                    return Identification(R[m], img_idx[first], cat_idx[first], pfa, tried, float(scale[m]))
-                if tried > max_candidates:
-                    return None
-    return None
+    tried = tried0
+    for i, j, k in triangles:
+        if k >= n_img:
+            continue
+        tri = [i, j, k]
+        v3 = cam_vecs[tri]
+        theta = _sep(v3[[0, 0, 1]], v3[[1, 2, 2]])
+        if theta.min() < 20.0 * tol_rad:      # too short a side to constrain anything
+            continue
+        cand = triangle_candidates(table, cat.xyz, v3, tol_rad + rel_tol * theta)
+        if len(cand) == 0:
+            continue
+        tried += len(cand)
+        if rel_tol > 0:
+            th_cat = _sep(cat.xyz[cand[:, [0, 0, 1]]], cat.xyz[cand[:, [1, 2, 2]]])
+            ratio = th_cat / theta[None, :]
+            scale = ratio.mean(axis=1)
+            # the three sides must agree on one scale (the triangle's shape is scale-free)
+            consistent = np.all(np.abs(ratio - scale[:, None]) <= 2.0 * tol_rad / theta[None, :], axis=1)
+            cand, scale = cand[consistent], scale[consistent]
+            if len(cand) == 0:
+                continue
+            vk = rays(xy_norm, scale)                          # (K, N, 3)
+            R = wahba_batch(vk[:, tri], cat.xyz[cand])
+            sky = np.einsum("kij,knj->kni", R, vk)
+        else:
+            scale = np.ones(len(cand))
+            R = wahba_batch(np.broadcast_to(v3, (len(cand), 3, 3)), cat.xyz[cand])
+            sky = np.einsum("kij,nj->kni", R, cam_vecs)
+        d, jj = tree.query(sky.reshape(-1, 3), distance_upper_bound=float(_chord(tol_rad)))
+        ok = np.isfinite(d).reshape(sky.shape[:2])
+        jj = jj.reshape(sky.shape[:2])
+        n_match = ok.sum(axis=1)
+        m = int(np.argmax(n_match))
+        extra = int(n_match[m]) - 3
+        pfa = float(poisson.sf(extra - 1, lam)) * max(tried, 1) if extra > 0 else 1.0
+        if n_match[m] >= min_matches and pfa < false_alarm:
+            img_idx = np.flatnonzero(ok[m])
+            cat_idx = jj[m][ok[m]]
+            _, first = np.unique(cat_idx, return_index=True)   # one image star per catalogue star
+            return Identification(R[m], img_idx[first], cat_idx[first], pfa, tried, float(scale[m])), tried
+        if tried - tried0 > max_candidates:
+            return None, tried
+    return None, tried

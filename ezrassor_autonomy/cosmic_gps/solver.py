@@ -8,7 +8,7 @@ import numpy as np
 from . import sky as skymod
 from .camera import Camera
 from .catalog import load_bsc, DEFAULT_BSC_PATH
-from .identify import identify, catalog_tree, rays, _chord
+from .identify import identify, identify_counted, triangle_order, catalog_tree, rays, _chord
 from .image import perona_malik, subtract_dark, to_float
 from .position import robust_fit, attitude_covariance, position_covariance_m2
 from .stars import detect_stars
@@ -145,19 +145,9 @@ def solve(image, t, camera, body="earth", up_cam=None, config=None, ut1_utc=None
         while f <= cfg.fov_blind_max_deg * (1 + 1e-9):
             hyps.append(f)
             f *= 1.0 + 2.0 * cfg.fov_blind_step
-        ident = None
-        # pass 1: triangles of the fov_blind_n_bright brightest stars (fast); pass 2, only if that fails (e.g.
-        # bright false stars among them): the n_bright brightest
-        for nb in sorted({cfg.fov_blind_n_bright, max(cfg.n_bright, cfg.fov_blind_n_bright)}):
-            for fov in hyps:
-                cam = Camera.from_fov(camera.width, camera.height, fov, cx=camera.cx, cy=camera.cy,
-                                      k1=camera.k1, k2=camera.k2)
-                ident = _identify(det, cam, cfg, rel_tol=cfg.fov_blind_step, n_bright=nb)
-                if ident is not None:
-                    cam = cam.with_focal(cam.fx / ident.scale)
-                    break
-            if ident is not None:
-                break
+        ident = _identify_blind(det, camera, cfg, hyps)
+        if ident is not None:
+            cam, ident = ident
         if ident is None:
             return Fix(False, body, f"no match in FOV-blind mode ({n_det} stars found)", detected=n_det, tilt_deg=tilt)
     else:
@@ -173,6 +163,29 @@ def solve(image, t, camera, body="earth", up_cam=None, config=None, ut1_utc=None
     tm["total"] = (_time.perf_counter() - t0) * 1e3
     fix.timings_ms = tm
     return fix
+
+
+def _identify_blind(det, camera, cfg, hyps):
+    """FOV-blind identification: triangle-major over the FOV hypotheses, so an image whose first triangle is
+    made of real stars is solved after one triangle per hypothesis.  Returns (camera, Identification) or None."""
+    cams = [Camera.from_fov(camera.width, camera.height, fov, cx=camera.cx, cy=camera.cy, k1=camera.k1,
+                            k2=camera.k2) for fov in hyps]
+    setup = []
+    for cam in cams:
+        mag = choose_mag_limit(cam, cfg)
+        setup.append((_normalised(cam, det.xy), mag, math.ceil(cam.diagonal_fov_deg / 2.0) * 2.0,
+                      max(cfg.tol_px / cam.fx, math.radians(cfg.tol_floor_arcsec / 3600.0))))
+    tried = 0
+    first = triangle_order(cfg.fov_blind_n_bright)
+    rest = [t for t in triangle_order(max(cfg.n_bright, cfg.fov_blind_n_bright)) if t not in set(first)]
+    for tri in first + rest:
+        for cam, (xy_n, mag, max_sep, tol) in zip(cams, setup):
+            ident, tried = identify_counted(xy_n, mag, max_sep, tol, cfg.fov_blind_step, [tri],
+                                            mag + cfg.verify_mag_offset, cfg.false_alarm, cfg.min_matches,
+                                            path=cfg.catalog_path, tried0=tried)
+            if ident is not None:
+                return cam.with_focal(cam.fx / ident.scale), ident
+    return None
 
 
 def _identify(det, cam, cfg, rel_tol=0.0, n_bright=None):
