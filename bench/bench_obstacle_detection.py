@@ -6,8 +6,9 @@ detection quality against ground truth for ours vs a depthimage_to_laserscan-sty
 2. Seeded worlds (hazard fields: boulders + pits on gentle regolith; moon: rolling terrain) rendered at 8 yaws
    each; per-class recall (rocks >= 0.15 m, holes >= 0.3 m deep, near edge 0.8-3.7 m, first on >= 2 beams) and
    false-positive beam rate within 4 m, for: ours; ours with the original's hole rule only (no depression /
-   vanish tests); depthimage_to_laserscan-style baselines (closest return per image column of a 10-row band,
-   at the principal row as configured by default, and at the horizon row of the levelled camera).
+   vanish tests); ours without the original's 3 m hike test; depthimage_to_laserscan-style baselines (closest return per image column of a 10-row band,
+   at the principal row as configured by default, and at the horizon row of the levelled camera). Two hazard
+   fields again with simulator depth noise (5 mm at 1 m, growing with z^2).
 """
 import math
 import os
@@ -191,8 +192,8 @@ def main():
 
     figures = {}
 
-    def render(spec, poses):
-        sim = Simulation(spec, SimConfig(renderer="egl"))
+    def render(spec, poses, noise=0.0):
+        sim = Simulation(spec, SimConfig(renderer="egl", depth_noise_std=noise))
         try:
             return frames(sim, poses)
         finally:
@@ -234,7 +235,8 @@ def main():
     }
     yaws = np.linspace(0.0, 2 * math.pi, 8, endpoint=False)
     worlds = {"hazard": [(hazard_field(s), [(0.0, 0.0, y) for y in yaws]) for s in (11, 12, 13, 14)],
-              "moon": []}
+              "moon": [],
+              "hazard_noise5mm": [(hazard_field(s), [(0.0, 0.0, y) for y in yaws]) for s in (11, 12)]}
     for s in (3, 4):
         spec = make_world("moon", seed=s)
         worlds["moon"].append((spec, [(spec.start[0], spec.start[1], spec.start[2] + y) for y in yaws]))
@@ -243,7 +245,7 @@ def main():
         per_frame = []
         for spec, poses in items:
             t0 = time.perf_counter()
-            fs = render(spec, poses)
+            fs = render(spec, poses, noise=0.005 if group.endswith("noise5mm") else 0.0)
             t_render += time.perf_counter() - t0
             for fr in fs:
                 scans, angle_sets = {}, {}
@@ -263,7 +265,7 @@ def main():
         total = sum_counts(per_frame)
         for name, counts in total.items():
             r = rates(counts)
-            if group == "hazard":
+            if group.startswith("hazard"):
                 figures[f"{group}_{name}_rock_recall"] = round(r["rock_recall"], 3)
                 figures[f"{group}_{name}_hole_recall"] = round(r["hole_recall"], 3)
             figures[f"{group}_{name}_fp_beam_rate"] = round(r["fp_beam_rate"], 4)
