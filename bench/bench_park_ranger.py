@@ -49,7 +49,9 @@ def trials(n_cells, cell_m, kind, n_trials, condition="nominal"):
             hits += 1
         elif not e.ambiguous:
             confident_wrong += 1
-    return hits / n_trials, confident_wrong / n_trials, 1000.0 * float(np.median(t_upd))
+    t = np.array(t_upd)
+    return hits / n_trials, confident_wrong / n_trials, 1000.0 * float(np.median(t[:, 0])), \
+        1000.0 * float(np.median(t[:, 1]))
 
 
 def baseline_pass_ms(h, c, o, grid, local, mask, heading, n_sample=400):
@@ -98,7 +100,8 @@ def pass_ms(n_cells, cell_m, kind):
     return (ms, cpu), (h, c, o, pr.grid, local, mask, heading)
 
 
-def local_dem_ms():
+def depth_frame():
+    """A 640x480 z-depth frame of flat ground from the rover's camera mount (0.53 m up, 15.5 deg down)."""
     w, hh = 640, 480
     fpx = (w / 2) / math.tan(math.radians(37.0))
     K = np.array([[fpx, 0, (w - 1) / 2], [0, fpx, (hh - 1) / 2], [0, 0, 1.0]])
@@ -112,9 +115,19 @@ def local_dem_ms():
     with np.errstate(divide="ignore", invalid="ignore"):
         depth = np.where(dirs[..., 2] < 0, -0.53 / dirs[..., 2], np.nan)
     depth = np.where(depth < 10, depth, np.nan).astype(np.float32)
+    return depth, K, T
+
+
+def local_dem_ms():
+    """(wall ms median, CPU ms mean, valid points) of depth -> local DEM at 0.5 m cells."""
+    depth, K, T = depth_frame()
     grid = ld.make_local_grid(0.5)
     n_valid = int(np.isfinite(depth).sum())
-    return median_ms(lambda: ld.depth_to_local_dem(depth, K, T, grid), repeats=10), n_valid
+    wall = median_ms(lambda: ld.depth_to_local_dem(depth, K, T, grid), repeats=10)
+    c0 = time.process_time()
+    for _ in range(10):
+        ld.depth_to_local_dem(depth, K, T, grid)
+    return wall, (time.process_time() - c0) / 10 * 1000.0, n_valid
 
 
 def sim_trials(n_trials, seed=5):
@@ -179,14 +192,15 @@ def main():
                 nt = n_small if n == 129 else n_big
                 if kind == "hist":               # slow (per-particle histograms); fewer trials
                     nt = max(2, nt // 4)
-                share, wrong, ms = trials(n, c, kind, nt, cond)
+                share, wrong, ms, cpu = trials(n, c, kind, nt, cond)
                 tag = f"{cond}_{kind}_{n}_{str(c).replace('.', 'p')}m"
                 fig[f"{tag}_share_within_2m"] = round(share, 3)
                 fig[f"{tag}_confident_wrong_share"] = round(wrong, 3)
                 fig[f"{tag}_ms_per_update"] = round(ms, 1)
+                fig[f"{tag}_cpu_ms_per_update"] = round(cpu, 1)
                 fig[f"{tag}_trials"] = nt
-                print(f"{tag}: {share:.0%} within 2 m, {wrong:.0%} confidently wrong, {ms:.1f} ms/update "
-                      f"({nt} trials)")
+                print(f"{tag}: {share:.0%} within 2 m, {wrong:.0%} confidently wrong, {ms:.1f} ms/update wall, "
+                      f"{cpu:.1f} ms CPU ({nt} trials)")
                 sys.stdout.flush()
     for kind in LIKELIHOODS:
         for n in (129, 513):
@@ -201,10 +215,11 @@ def main():
                 print(f"  per-particle loop baseline (extrapolated): {base:.0f} ms -> {base / ms:.0f}x")
     for n in (129, 513):
         fig[f"pass_goal_{n}_ms"] = 50.0 if n == 129 else 1000.0
-    ms, nv = local_dem_ms()
+    ms, cpu, nv = local_dem_ms()
     fig["local_dem_640x480_ms"] = round(ms, 1)
+    fig["local_dem_640x480_cpu_ms"] = round(cpu, 1)
     fig["local_dem_640x480_points"] = nv
-    print(f"local DEM from a 640x480 depth frame ({nv} points): {ms:.1f} ms")
+    print(f"local DEM from a 640x480 depth frame ({nv} points): {ms:.1f} ms wall, {cpu:.1f} ms CPU")
     fig["load_average_1min"] = round(os.getloadavg()[0], 2)     # the machine is shared: wall times vary
     write_result("park_ranger", fig)
 
