@@ -29,9 +29,9 @@ heading_resolution_deg: 2.0     # deg, spacing of the candidate directions
 hysteresis_deg: 6.0             # deg, keep the previous direction unless another is this much closer to the goal
 clearance_bonus_width: 0.4      # m, extra corridor half width preferred (room to turn) when it costs little
 clearance_bonus_deg: 25.0       # deg, how much farther from the goal bearing the roomier direction may be
-footprint_front: 0.772          # m, rover outline ahead of base_link (front drum edge)
-footprint_rear: 0.772           # m, rover outline behind base_link (rear drum edge)
-footprint_half_width: 0.5       # m, rover outline half width (the 1.0 m drums)
+footprint_front: 0.40           # m, rover outline ahead of base_link (wheels 0.38; drums raised overhead, arm_start 1.65)
+footprint_rear: 0.40            # m, rover outline behind base_link (wheels 0.38; drums raised overhead)
+footprint_half_width: 0.5       # m, rover outline half width (the 1.0 m wide drums)
 turn_margin: 0.15               # m, clearance the swept outline keeps from known obstacles
 seen_cell: 0.2                  # m, cell of the seen-free grid (the outline may only sweep space seen free or driven)
 unknown_grace_time: 4.0         # s, after backing up as far as possible, unseen space may be swept for this long

@@ -70,8 +70,8 @@ class NavParams:
     heading_gain: float = 1.5
     turn_in_place_angle: float = 0.6
     arrival_tolerance: float = 0.5
-    footprint_front: float = 0.772
-    footprint_rear: float = 0.772
+    footprint_front: float = 0.40
+    footprint_rear: float = 0.40
     footprint_half_width: float = 0.5
     turn_margin: float = 0.15
     stop_distance: float = 1.05
@@ -342,7 +342,7 @@ class WedgeBug:
         self._v = 0.0
         return self._cmd(0.0, w, state, msg, err)
 
-    def _sweep_clear(self, px, py, psi):
+    def _sweep_clear(self, px, py, psi, rear_only=False):
         """True if the footprint (+ turn_margin) at every relative pose (px, py, psi) (arrays, base frame) covers
         no known obstacle point and, unless unknown space is allowed right now, only space seen free or driven."""
         p = self.p
@@ -364,6 +364,9 @@ class WedgeBug:
         if self._t < self._allow_unknown_until or self._seen is None:
             return True
         fx, fy = self._foot_samples
+        if rear_only:      # driving forward: the front moves into what the camera just saw; check the rear swing
+            keep = fx < 0
+            fx, fy = fx[keep], fy[keep]
         bx = px + c * fx[None, :] - s * fy[None, :]
         by = py + s * fx[None, :] + c * fy[None, :]
         x, y, yaw = self._pose
@@ -387,7 +390,7 @@ class WedgeBug:
             px, py = v / w * np.sin(psi), v / w * (1.0 - np.cos(psi))
         else:
             px, py = v * tau, np.zeros_like(tau)
-        return self._sweep_clear(px, py, psi)
+        return self._sweep_clear(px, py, psi, rear_only=v > 0)
 
     # seen-free space: a dense boolean grid (cells observed free by a beam or covered by the rover's footprint)
     def _grid_index(self, wx, wy):
@@ -465,7 +468,8 @@ class WedgeBug:
         else:
             v_target = 0.0
         dv = p.max_linear_acceleration * self._dt
-        v = float(np.clip(v_target, self._v - dv, self._v + dv)) if v_target > self._v else v_target
+        v0 = max(self._v, 0.0)
+        v = min(v_target, v0 + dv)
         # keep the swept footprint clear of known points: soften the steering, else stop
         for k in (1.0, 0.5, 0.25, 0.0):
             if self._motion_safe(v, k * w):
@@ -530,7 +534,9 @@ class WedgeBug:
         self._pose = pose
         self._update_memory(scan, pose, self._t)
         self._mark_seen(scan, pose, extra_radius=self._start_free_radius())
-        self._pts = self.local_points(pose)
+        pts = self.local_points(pose)
+        # only points within the look-ahead matter to any corridor or sweep
+        self._pts = pts[np.hypot(pts[:, 0], pts[:, 1]) < p.obstacle_threshold + p.corridor_half_width + 0.5]
         hw = p.corridor_half_width
         self._free = free_distances(self.candidates, self._pts, hw)
         self._fov = (float(angles[0]) + scan.sensor_pose[2], float(angles[-1]) + scan.sensor_pose[2])

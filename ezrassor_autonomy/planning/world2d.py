@@ -4,7 +4,7 @@ Obstacles are circles (x, y, r); walls are chains of small circles (`wall`). The
 sensor 0.40 m ahead of base_link over a 74 deg wedge, 4 m range, +inf = free (like obstacle_detection/combined).
 `hidden` circles block motion but are not seen (a stand-in for getting stuck); `steep` circles (x, y, r, tilt_rad)
 report a tilt while base_link is inside. The rover's collision footprint is the Mini-RASSOR body with its 1.0 m
-drums: 0.772 m ahead of and behind base_link, 0.5 m to each side. A move that would overlap an obstacle is not
+drums raised (arm_start 1.65 rad): 0.40 m ahead of and behind base_link, 0.5 m to each side. A move that would overlap an obstacle is not
 made and counts as a collision (hidden obstacles block without counting). Odometry can drift (scale and yaw-rate
 errors) so the planner sees an estimate, not the truth.
 """
@@ -24,7 +24,7 @@ def wall(x0, y0, x1, y1, radius=0.15):
 
 class World2D:
     def __init__(self, circles=None, hidden=None, steep=None, start=(0.0, 0.0, 0.0), n_beams=160,
-                 fov_deg=74.0, range_max=4.0, sensor_x=0.40, footprint=(0.772, 0.772, 0.5),
+                 fov_deg=74.0, range_max=4.0, sensor_x=0.40, footprint=(0.40, 0.40, 0.5),
                  odom_scale_error=0.0, odom_yaw_rate_error=0.0):
         self.circles = np.zeros((0, 3)) if circles is None else np.asarray(circles, float).reshape(-1, 3)
         self.hidden = np.zeros((0, 3)) if hidden is None else np.asarray(hidden, float).reshape(-1, 3)
@@ -48,6 +48,8 @@ class World2D:
         sx, sy = x + self.sensor_x * math.cos(yaw), y + self.sensor_x * math.sin(yaw)
         ranges = np.full(self.angles.shape, np.inf)
         c = self.circles
+        if len(c):
+            c = c[np.hypot(c[:, 0] - sx, c[:, 1] - sy) - c[:, 2] < self.range_max]
         if len(c):
             a = yaw + self.angles
             u = np.stack([np.cos(a), np.sin(a)], axis=1)                 # (K, 2)

@@ -1,0 +1,309 @@
+"""navigation node: the WedgeBug planner (planning/wedge_bug.py) as a thin rospy shell.
+
+Subscribes  obstacle_detection/combined (sensor_msgs/LaserScan, z-up frame, +inf = free; ~scan_topic)
+            imu (sensor_msgs/Imu; tilt for the too-steep check; ~imu_topic)
+            /move_base_simple/goal (geometry_msgs/PoseStamped, rviz's 2D Nav Goal; ~simple_goal_topic)
+Action      navigate_to_goal (ezrassor_autonomy/NavigateToGoal: feedback state + distance remaining; result
+            REACHED / UNREACHABLE / CANCELLED / TIMED_OUT / REJECTED); a new goal of either kind replaces the old
+tf          ~planning_frame (map with absolute localization, odom otherwise) -> ~base_frame for the pose;
+            ~base_frame -> the scan's frame for the sensor mount; goal frame -> ~planning_frame for goals
+Publishes   cmd_vel (geometry_msgs/Twist) while a goal is active (zeros when holding still, one zero at the end),
+            navigation/status (ezrassor_autonomy/NavigationStatus) at ~rate.
+Bad input: a NaN/inf or too-far goal is rejected with a clear message; no scan, a stale scan or pose, or a missing
+tf hold the rover still (STOPPED_STALE, rate-limited warning). Nothing here raises out of a callback.
+"""
+import math
+import threading
+
+import actionlib
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Point, PoseStamped, Twist
+from sensor_msgs.msg import Imu, LaserScan
+
+from ezrassor_autonomy import ros_convert as rc
+from ezrassor_autonomy.geometry import rotation_matrix, yaw_from_quat
+from ezrassor_autonomy.msg import (NavigateToGoalAction, NavigateToGoalFeedback, NavigateToGoalResult,
+                                   NavigationStatus)
+from ezrassor_autonomy.planning import wedge_bug as wb
+
+NODE = "navigation"
+OUTCOME = {wb.REACHED: NavigateToGoalResult.REACHED, wb.UNREACHABLE: NavigateToGoalResult.UNREACHABLE,
+           wb.CANCELLED: NavigateToGoalResult.CANCELLED, wb.TIMED_OUT: NavigateToGoalResult.TIMED_OUT}
+
+
+class NavigationNode:
+    def __init__(self):
+        p = lambda name, default: rospy.get_param("~" + name, default)  # noqa: E731
+        params = {k: v for k, v in (rospy.get_param("~", {}) or {}).items() if isinstance(v, (int, float))}
+        self.params = wb.NavParams.from_dict(params)
+        self.planner = wb.WedgeBug(self.params)
+        self.planning_frame = p("planning_frame", "odom")
+        self.base_frame = p("base_frame", "base_link")
+        self.rate = float(p("rate", 10.0))
+        self.scan_timeout = float(p("scan_timeout", 1.0))
+        self.pose_timeout = float(p("pose_timeout", 0.5))
+        self.imu_timeout = float(p("imu_timeout", 1.0))
+        self.warn_period = float(p("warn_period", 5.0))
+        self.lock = threading.RLock()
+        self.scan = None            # (Scan without sensor pose, frame_id, stamp)
+        self.imu = None             # (tilt rad, stamp)
+        self.mounts = {}            # frame_id -> (x, y, yaw) in base_frame
+        self.active = None          # "action" | "simple" | None
+        self.goal_xy = None
+        self.goal_msg = ""
+        self.tf_buffer = tf2_ros.Buffer(rospy.Duration(10.0))
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.cmd_pub = rospy.Publisher(p("cmd_vel_topic", "cmd_vel"), Twist, queue_size=1)
+        self.status_pub = rospy.Publisher("navigation/status", NavigationStatus, queue_size=1)
+        rospy.Subscriber(p("scan_topic", "obstacle_detection/combined"), LaserScan, self.on_scan, queue_size=1)
+        rospy.Subscriber(p("imu_topic", "imu"), Imu, self.on_imu, queue_size=1)
+        rospy.Subscriber(p("simple_goal_topic", "/move_base_simple/goal"), PoseStamped, self.on_simple_goal,
+                         queue_size=1)
+        self.server = actionlib.SimpleActionServer("navigate_to_goal", NavigateToGoalAction, auto_start=False)
+        self.server.register_goal_callback(self.on_action_goal)
+        self.server.register_preempt_callback(self.on_preempt)
+        self.server.start()
+        rospy.loginfo(f"{NODE}: planning in {self.planning_frame}, corridor half width "
+                      f"{self.params.corridor_half_width:.3f} m, threshold {self.params.obstacle_threshold} m")
+
+    # ------------------------------------------------------------------ inputs
+    def warn(self, msg):
+        rospy.logwarn_throttle(self.warn_period, f"{NODE}: {msg}")
+
+    def on_scan(self, msg):
+        try:
+            angles, ranges = rc.laserscan_to_numpy(msg)
+            if len(ranges) < 2 or not math.isfinite(msg.angle_increment) or msg.angle_increment <= 0:
+                self.warn("ignoring a malformed obstacle scan (fewer than 2 beams or bad angle_increment)")
+                return
+            scan = wb.Scan(angles, ranges, float(msg.range_max), float(msg.range_min))
+            stamp = msg.header.stamp if msg.header.stamp.to_sec() > 0 else rospy.Time.now()
+            with self.lock:
+                self.scan = (scan, msg.header.frame_id.lstrip("/"), stamp)
+        except Exception as exc:  # never raise out of a callback
+            self.warn(f"ignoring an obstacle scan: {exc}")
+
+    def on_imu(self, msg):
+        try:
+            d = rc.imu_to_numpy(msg)
+            if d["orientation"] is None:
+                self.warn("IMU has no orientation: no tilt check")
+                return
+            r = rotation_matrix(d["orientation"])
+            tilt = math.acos(max(-1.0, min(1.0, float(r[2, 2]))))
+            stamp = msg.header.stamp if msg.header.stamp.to_sec() > 0 else rospy.Time.now()
+            with self.lock:
+                self.imu = (tilt, stamp)
+        except Exception as exc:
+            self.warn(f"ignoring an IMU message: {exc}")
+
+    def lookup_pose(self):
+        """(x, y, yaw) of base_frame in planning_frame, or (None, reason)."""
+        try:
+            tr = self.tf_buffer.lookup_transform(self.planning_frame, self.base_frame, rospy.Time(0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+            return None, f"no tf {self.planning_frame} -> {self.base_frame}: {exc}"
+        age = (rospy.Time.now() - tr.header.stamp).to_sec()
+        if tr.header.stamp.to_sec() > 0 and age > self.pose_timeout:
+            return None, f"pose is stale ({age:.2f} s old > pose_timeout {self.pose_timeout})"
+        t, q = tr.transform.translation, tr.transform.rotation
+        vals = (t.x, t.y, q.x, q.y, q.z, q.w)
+        if not all(math.isfinite(v) for v in vals):
+            return None, "pose from tf is not finite"
+        return (t.x, t.y, yaw_from_quat((q.x, q.y, q.z, q.w))), ""
+
+    def mount(self, frame):
+        """(x, y, yaw) of the scan frame in base_frame (static; cached), or None."""
+        if not frame or frame == self.base_frame:
+            return (0.0, 0.0, 0.0)
+        if frame in self.mounts:
+            return self.mounts[frame]
+        try:
+            tr = self.tf_buffer.lookup_transform(self.base_frame, frame, rospy.Time(0))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException):
+            return None
+        t, q = tr.transform.translation, tr.transform.rotation
+        m = (t.x, t.y, yaw_from_quat((q.x, q.y, q.z, q.w)))
+        self.mounts[frame] = m
+        return m
+
+    def goal_in_planning_frame(self, msg):
+        """(x, y) of a PoseStamped goal in the planning frame, or raise ValueError with a clear message."""
+        p = msg.pose.position
+        if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
+            raise ValueError(f"goal ({p.x}, {p.y}, {p.z}) is not finite")
+        frame = msg.header.frame_id.lstrip("/") or self.planning_frame
+        if frame == self.planning_frame:
+            return p.x, p.y
+        try:
+            tr = self.tf_buffer.lookup_transform(self.planning_frame, frame, rospy.Time(0), rospy.Duration(0.5))
+        except (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException) as exc:
+            raise ValueError(f"cannot transform the goal from {frame} to {self.planning_frame}: {exc}")
+        m = rc.transform_to_matrix(tr)
+        g = m @ np.array([p.x, p.y, p.z, 1.0])
+        return float(g[0]), float(g[1])
+
+    # ------------------------------------------------------------------ goals
+    def start_goal(self, msg, tolerance=None, timeout=None):
+        """Validate and start; returns None or the rejection message."""
+        try:
+            gx, gy = self.goal_in_planning_frame(msg)
+            pose, _ = self.lookup_pose()
+            origin = pose[:2] if pose else None
+            self.planner.set_goal((gx, gy), t=rospy.Time.now().to_sec(), tolerance=tolerance, timeout=timeout,
+                                  origin=origin)
+        except ValueError as exc:
+            return str(exc)
+        self.goal_xy = (gx, gy)
+        return None
+
+    def on_simple_goal(self, msg):
+        with self.lock:
+            if self.server.is_active():
+                self.finish_action(wb.CANCELLED, "replaced by a goal on move_base_simple/goal")
+            err = self.start_goal(msg)
+            if err:
+                rospy.logerr(f"{NODE}: goal rejected: {err}")
+                self.goal_msg = f"goal rejected: {err}"
+                self.active = None
+                return
+            rospy.loginfo(f"{NODE}: new goal ({self.goal_xy[0]:.2f}, {self.goal_xy[1]:.2f}) in {self.planning_frame}")
+            self.active = "simple"
+
+    def on_action_goal(self):
+        with self.lock:
+            goal = self.server.accept_new_goal()
+            err = self.start_goal(goal.target, tolerance=goal.tolerance, timeout=goal.timeout)
+            if err:
+                rospy.logerr(f"{NODE}: action goal rejected: {err}")
+                self.goal_msg = f"goal rejected: {err}"
+                self.server.set_aborted(NavigateToGoalResult(outcome=NavigateToGoalResult.REJECTED,
+                                                             final_distance=float("nan"), path_length=0.0,
+                                                             message=f"rejected: {err}"), f"rejected: {err}")
+                if self.active == "action":
+                    self.active = None
+                    self.publish_zero()
+                return
+            rospy.loginfo(f"{NODE}: action goal ({self.goal_xy[0]:.2f}, {self.goal_xy[1]:.2f}) "
+                          f"in {self.planning_frame}")
+            self.active = "action"
+
+    def on_preempt(self):
+        with self.lock:
+            self.planner.cancel("cancelled by the action client")
+            self.finish_action(wb.CANCELLED, "cancelled by the action client")
+            self.active = None
+            self.publish_zero()
+
+    def finish_action(self, state, message):
+        if not self.server.is_active():
+            return
+        d = self.planner._d if self.planner._d == self.planner._d else float("nan")
+        res = NavigateToGoalResult(outcome=OUTCOME.get(state, NavigateToGoalResult.UNREACHABLE), final_distance=d,
+                                   path_length=self.planner.path_length, message=message)
+        if state == wb.REACHED:
+            self.server.set_succeeded(res, message)
+        elif state == wb.CANCELLED:
+            self.server.set_preempted(res, message)
+        else:
+            self.server.set_aborted(res, message)
+
+    # ------------------------------------------------------------------ loop
+    def publish_zero(self):
+        self.cmd_pub.publish(Twist())
+
+    def step(self):
+        with self.lock:
+            now = rospy.Time.now()
+            t = now.to_sec()
+            if self.active is None:
+                self.publish_status(self.planner.state if self.planner.goal is not None else wb.IDLE,
+                                    self.goal_msg or self.planner.message)
+                return
+            pose, why = self.lookup_pose()
+            scan = None
+            if self.scan is None:
+                why = why or "no obstacle scan yet"
+            else:
+                s, frame, stamp = self.scan
+                age = (now - stamp).to_sec()
+                mount = self.mount(frame)
+                if age > self.scan_timeout:
+                    why = why or f"obstacle scan is stale ({age:.2f} s old > scan_timeout {self.scan_timeout})"
+                elif mount is None:
+                    why = why or f"no tf {self.base_frame} -> {frame} (the scan's frame)"
+                else:
+                    scan = wb.Scan(s.angles, s.ranges, s.range_max, s.range_min, mount)
+            tilt = None
+            if self.imu is not None and (now - self.imu[1]).to_sec() <= self.imu_timeout:
+                tilt = self.imu[0]
+            elif self.imu is not None:
+                self.warn("IMU is stale: no tilt check")
+            if pose is None or scan is None:
+                self.warn(f"holding still: {why}")
+                self.publish_zero()
+                self.publish_status(wb.STOPPED_STALE, f"holding still: {why}", pose)
+                self.feedback(wb.STOPPED_STALE)
+                return
+            cmd = self.planner.update(t, pose, scan, tilt)
+            if cmd.terminal:
+                self.publish_zero()
+                rospy.loginfo(f"{NODE}: {cmd.state_name}: {cmd.message}")
+                if self.active == "action":
+                    self.finish_action(cmd.state, cmd.message)
+                self.active = None
+                self.publish_status(cmd.state, cmd.message, pose, cmd)
+                return
+            if cmd.state == wb.STOPPED_STALE:
+                self.warn(cmd.message)
+            tw = Twist()
+            tw.linear.x = cmd.v
+            tw.angular.z = cmd.w
+            self.cmd_pub.publish(tw)
+            self.publish_status(cmd.state, cmd.message, pose, cmd)
+            self.feedback(cmd.state)
+
+    def feedback(self, state):
+        if self.active == "action" and self.server.is_active():
+            d = self.planner._d
+            self.server.publish_feedback(NavigateToGoalFeedback(state=state, distance_remaining=d))
+
+    def publish_status(self, state, message, pose=None, cmd=None):
+        st = NavigationStatus()
+        st.header.stamp = rospy.Time.now()
+        st.header.frame_id = self.planning_frame
+        st.state = state
+        st.state_name = wb.STATE_NAMES.get(state, str(state))
+        if self.planner.goal is not None:
+            st.goal = Point(self.planner.goal[0], self.planner.goal[1], 0.0)
+        nan = float("nan")
+        if pose is not None and self.planner.goal is not None:
+            gx, gy = self.planner.goal
+            st.distance_to_goal = math.hypot(gx - pose[0], gy - pose[1])
+            st.heading_to_goal = float(wb.wrap_angle(math.atan2(gy - pose[1], gx - pose[0]) - pose[2]))
+        else:
+            st.distance_to_goal = nan
+            st.heading_to_goal = nan
+        st.chosen_heading = cmd.chosen_heading if cmd is not None else nan
+        st.message = message or ""
+        self.status_pub.publish(st)
+
+    def spin(self):
+        rate = rospy.Rate(self.rate)
+        while not rospy.is_shutdown():
+            try:
+                self.step()
+            except Exception as exc:  # keep the rover safe: stop, report, carry on
+                rospy.logerr_throttle(self.warn_period, f"{NODE}: step failed, stopping: {exc!r}")
+                self.publish_zero()
+            try:
+                rate.sleep()
+            except rospy.ROSInterruptException:
+                break
+
+
+def main():
+    rospy.init_node(NODE)
+    NavigationNode().spin()
