@@ -5,7 +5,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 source scripts/env.sh
-if [ -f launch/mission.launch ]; then
+if [ -f launch/mission.launch ] && [ -f launch/navigation.launch ]; then
   exec python scripts/mission.py "$@"
 fi
 echo "[demo] full stack not present yet: checking the tf tree from launch/description.launch"

@@ -1,0 +1,91 @@
+<launch>
+  <!-- The autonomy stack for one rover, against its sensor topics (the simulator's or a real Mini-RASSOR's):
+         obstacle_detection  depth -> obstacle_detection/combined (LaserScan)
+         visual_odometry     colour + depth -> visual_odom/odom
+         ekf_localization    wheel_odom + imu + visual_odom/odom -> odometry/filtered, tf odom->base_link
+         global_localization odometry/filtered + park_ranger/pose + cosmic_gps/fix -> tf map->odom
+         park_ranger         (optional) depth + odometry/filtered + DEM -> park_ranger/pose
+         cosmic_gps          (optional) sky_camera/image_raw + imu -> cosmic_gps/fix
+         wedge_bug           goal (action navigate_to_goal or /move_base_simple/goal) + scan + tf -> auto/cmd_vel
+         cmd_switch          manual/* and auto/* -> cmd_vel and arm/drum instructions, with a deadman
+         routines            autonomous_toggles (drive, dig, dump, dock, full autonomy, stop)
+       Everything lives in the robot namespace `ns`. With several rovers, set isolate_tf:=true so each rover
+       has its own tf tree on <ns>/tf (no frame clashes; point rviz at it with the same remap). -->
+  <arg name="ns" default="ezrassor1" doc="robot namespace"/>
+  <arg name="isolate_tf" default="false" doc="publish this rover's tf on ns/tf instead of /tf (several rovers)"/>
+  <arg name="tf_topic" value="tf" if="$(arg isolate_tf)"/>
+  <arg name="tf_topic" value="/tf" unless="$(arg isolate_tf)"/>
+  <arg name="tf_static_topic" value="tf_static" if="$(arg isolate_tf)"/>
+  <arg name="tf_static_topic" value="/tf_static" unless="$(arg isolate_tf)"/>
+  <arg name="description" default="true" doc="start robot_state_publisher (false if the robot already runs one)"/>
+  <arg name="spawn_x" default="0.0" doc="m, rover start in the map frame (odom's origin in map)"/>
+  <arg name="spawn_y" default="0.0"/>
+  <arg name="spawn_yaw" default="0.0" doc="rad"/>
+  <arg name="visual_odometry" default="true" doc="run RGB-D visual odometry and fuse it"/>
+  <arg name="vo_backend" default="features" doc="features (ours) | cv_rgbd | cv_depth | cv_rgb (cv2.Odometry)"/>
+  <arg name="park_ranger" default="false" doc="run the Park Ranger DEM particle filter"/>
+  <arg name="dem" default="" doc="DEM file for Park Ranger (empty: the simulator world's DEM via world/seed)"/>
+  <arg name="world" default="" doc="simulator world name, used by Park Ranger when dem is empty"/>
+  <arg name="seed" default="0"/>
+  <arg name="cosmic_gps" default="false" doc="run Cosmic GPS on sky_camera/image_raw"/>
+  <arg name="control" default="autonomy" doc="autonomy | gamepad | keyboard | dual (gamepad + autonomy)"/>
+  <arg name="joystick_dev" default="/dev/input/js0"/>
+  <arg name="navigation" default="true" doc="run the WedgeBug navigator"/>
+  <arg name="planning_frame" default="map" doc="frame the navigator plans in: map (fused) or odom"/>
+  <arg name="max_linear_velocity" default="0.4" doc="m/s"/>
+  <arg name="max_angular_velocity" default="0.6" doc="rad/s"/>
+
+  <group ns="$(arg ns)">
+    <remap from="/tf" to="$(arg tf_topic)"/>
+    <remap from="/tf_static" to="$(arg tf_static_topic)"/>
+
+    <include if="$(arg description)" file="$(find ezrassor_autonomy)/launch/description.launch"/>
+
+    <node pkg="ezrassor_autonomy" type="obstacle_detection" name="obstacle_detection" respawn="true" respawn_delay="1">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/obstacle_detection.yaml"/>
+    </node>
+
+    <node if="$(arg visual_odometry)" pkg="ezrassor_autonomy" type="visual_odometry" name="visual_odometry"
+          respawn="true" respawn_delay="1">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/visual_odometry.yaml"/>
+      <param name="backend" value="$(arg vo_backend)"/>
+    </node>
+
+    <node pkg="ezrassor_autonomy" type="ekf_localization" name="ekf_localization" respawn="true" respawn_delay="1">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/ekf.yaml"/>
+    </node>
+
+    <node pkg="ezrassor_autonomy" type="global_localization" name="global_localization" respawn="true">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/localization.yaml"/>
+      <rosparam subst_value="true">initial_map_to_odom: [$(arg spawn_x), $(arg spawn_y), $(arg spawn_yaw)]</rosparam>
+      <param name="use_park_ranger" value="$(arg park_ranger)"/>
+      <param name="use_cosmic_gps" value="$(arg cosmic_gps)"/>
+    </node>
+
+    <node if="$(arg park_ranger)" pkg="ezrassor_autonomy" type="park_ranger" name="park_ranger" respawn="true">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/park_ranger.yaml"/>
+      <param name="dem" value="$(arg dem)"/>
+      <param name="world" value="$(arg world)"/>
+      <param name="seed" value="$(arg seed)"/>
+    </node>
+
+    <node if="$(arg cosmic_gps)" pkg="ezrassor_autonomy" type="cosmic_gps" name="cosmic_gps" respawn="true">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/cosmic_gps.yaml"/>
+    </node>
+
+    <include if="$(arg navigation)" file="$(find ezrassor_autonomy)/launch/navigation.launch">
+      <arg name="robot" value=""/>
+      <arg name="planning_frame" value="$(arg planning_frame)"/>
+      <arg name="cmd_vel_topic" value="auto/cmd_vel"/>
+      <arg name="max_linear_velocity" value="$(arg max_linear_velocity)"/>
+      <arg name="max_angular_velocity" value="$(arg max_angular_velocity)"/>
+    </include>
+
+    <include file="$(find ezrassor_autonomy)/launch/teleop.launch">
+      <arg name="dev" value="$(arg joystick_dev)"/>
+      <arg name="joystick" value="$(eval control in ('gamepad', 'dual'))"/>
+    </include>
+
+    <node pkg="ezrassor_autonomy" type="rviz_helpers" name="rviz_helpers"/>
+  </group>
+</launch>

@@ -1,0 +1,64 @@
+<launch>
+  <!-- Simulator + full autonomy: the main job (`make demo` runs it through scripts/mission.py).
+       By hand:  roslaunch ezrassor_autonomy mission.launch world:=course50 goal_x:=25 goal_y:=0
+       The rover drives to (goal_x, goal_y) in the map frame once everything is up (leave goal_x empty and send a
+       goal yourself: rviz "2D Nav Goal" on /move_base_simple/goal, or the ns/navigate_to_goal action).
+       The spawn pose defaults to course50's start; for other worlds pass spawn_x/y/yaw (mission.py does). -->
+  <arg name="ns" default="ezrassor1" doc="robot namespace"/>
+  <arg name="world" default="course50" doc="flat | box_hole | slope | course50 | moon | dem"/>
+  <arg name="seed" default="0"/>
+  <arg name="dem" default="" doc="DEM file to drive on (world dem); also Park Ranger's map"/>
+  <arg name="spawn_x" default="-25.0"/>
+  <arg name="spawn_y" default="0.0"/>
+  <arg name="spawn_yaw" default="0.0"/>
+  <arg name="goal_x" default="" doc="m, map frame; empty: no goal is sent"/>
+  <arg name="goal_y" default="0.0"/>
+  <arg name="camera_width" default="320" doc="px"/>
+  <arg name="camera_height" default="240" doc="px"/>
+  <arg name="camera_rate" default="10.0" doc="Hz"/>
+  <arg name="real_time_factor" default="1.0" doc="sim/wall speed target of the simulator (0 = as fast as possible)"/>
+  <arg name="park_ranger" default="false" doc="run Park Ranger"/>
+  <arg name="cosmic_gps" default="false" doc="run Cosmic GPS (needs a sky camera)"/>
+  <arg name="visual_odometry" default="true"/>
+  <arg name="navigation" default="true" doc="run the WedgeBug navigator"/>
+  <arg name="control" default="autonomy" doc="autonomy | gamepad | dual"/>
+  <arg name="record" default="false" doc="record a bag (launch/record.launch)"/>
+  <arg name="record_images" default="false"/>
+  <arg name="bag" default="$(env HOME)/ezrassor_mission.bag"/>
+
+  <include file="$(find ezrassor_autonomy)/launch/sim.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="world" value="$(arg world)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="dem" value="$(arg dem)"/>
+    <arg name="spawn_x" value="$(arg spawn_x)"/>
+    <arg name="spawn_y" value="$(arg spawn_y)"/>
+    <arg name="spawn_yaw" value="$(arg spawn_yaw)"/>
+    <arg name="camera_width" value="$(arg camera_width)"/>
+    <arg name="camera_height" value="$(arg camera_height)"/>
+    <arg name="camera_rate" value="$(arg camera_rate)"/>
+    <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="description" value="false"/>
+  </include>
+
+  <include file="$(find ezrassor_autonomy)/launch/autonomy.launch">
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="spawn_x" value="$(arg spawn_x)"/>
+    <arg name="spawn_y" value="$(arg spawn_y)"/>
+    <arg name="spawn_yaw" value="$(arg spawn_yaw)"/>
+    <arg name="world" value="$(arg world)"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="dem" value="$(arg dem)"/>
+    <arg name="park_ranger" value="$(arg park_ranger)"/>
+    <arg name="cosmic_gps" value="$(arg cosmic_gps)"/>
+    <arg name="visual_odometry" value="$(arg visual_odometry)"/>
+    <arg name="navigation" value="$(arg navigation)"/>
+    <arg name="control" value="$(arg control)"/>
+  </include>
+
+  <include if="$(arg record)" file="$(find ezrassor_autonomy)/launch/record.launch">
+    <arg name="bag" value="$(arg bag)"/>
+    <arg name="ns" value="$(arg ns)"/>
+    <arg name="record_images" value="$(arg record_images)"/>
+  </include>
+</launch>

@@ -1,0 +1,18 @@
+<launch>
+  <!-- Record what is needed to replay a run offline in rviz (rosbag play -\-clock bag; see README).
+       Raw images are large: only with record_images:=true. -->
+  <arg name="bag" doc="output bag path (.bag)"/>
+  <arg name="ns" default="ezrassor1" doc="robot namespace"/>
+  <arg name="record_images" default="false" doc="also record colour/depth images and the point cloud"/>
+  <arg name="images" value="/$(arg ns)/color/image_raw /$(arg ns)/color/camera_info /$(arg ns)/depth/image_raw /$(arg ns)/depth/camera_info /$(arg ns)/depth/points" if="$(arg record_images)"/>
+  <arg name="images" value="" unless="$(arg record_images)"/>
+  <node pkg="rosbag" type="record" name="record" output="log"
+        args="-O $(arg bag) --lz4 /clock /tf /tf_static
+              /$(arg ns)/ground_truth/odom /$(arg ns)/odom /$(arg ns)/wheel_odom /$(arg ns)/imu
+              /$(arg ns)/visual_odom/odom /$(arg ns)/odometry/filtered /$(arg ns)/odometry/global
+              /$(arg ns)/localization/path /$(arg ns)/ground_truth/path /$(arg ns)/odometry/path
+              /$(arg ns)/obstacle_detection/combined /$(arg ns)/obstacle_detection/hike /$(arg ns)/obstacle_detection/slope
+              /$(arg ns)/navigation/status /$(arg ns)/navigation/heading /$(arg ns)/cmd_vel /$(arg ns)/joint_states
+              /$(arg ns)/park_ranger/pose /$(arg ns)/park_ranger/weights /$(arg ns)/cosmic_gps/fix /$(arg ns)/cosmic_gps/navsat
+              $(arg images)"/>
+</launch>
