@@ -219,7 +219,12 @@ class ObstacleDetector:
     def _directions(self, R):
         """R @ rays written out (rays have z = 1): BLAS matmul on (3, N) float32 was 100x slower here."""
         rx, ry = self._rays[0], self._rays[1]
-        return np.stack([R[i, 0] * rx + R[i, 1] * ry + R[i, 2] for i in range(3)])
+        out = np.empty_like(self._rays)
+        for i in range(3):
+            np.multiply(rx, R[i, 0], out=out[i])
+            out[i] += R[i, 1] * ry
+            out[i] += R[i, 2]
+        return out
 
     def process(self, depth, T_level_camera, camera_height=None, ground_normal=None):
         """depth: (height, width) z-depth in metres (NaN/inf/<=0 = no return; uint16 = millimetres as in
