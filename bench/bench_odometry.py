@@ -160,6 +160,7 @@ def speed_only(seed, figures):
         _, f = C.replay(log, "fused", backend="features")
         rates.append(f.updates / (time.perf_counter() - t1))
     figures["ekf_updates_per_s"] = round(float(max(rates)), 0)
+    figures.pop("seeds", None)
     old.update(figures)
     old.pop("utc", None)
     old["goal_met_vo_20fps_320x240"] = bool(figures["vo_features_320x240_fps"] >= 20.0)
