@@ -4,7 +4,9 @@ dem_path: ""                   # DEM file: .npz (heights, cell_m[, origin_xy]) /
 dem_cell_m: 0.0                # metres per DEM cell when the file does not say (0 = take it from the file)
 dem_origin_xy: []              # map-frame (x, y) of heights[0, 0]; empty = from the file, else the DEM is centred on 0,0
 dem_centred: false             # true: put the DEM centre on the map origin (what the simulator's "dem" world does)
-dem_downsample: 1              # average k x k DEM cells into one (coarser, faster; particles = cells after this)
+# (without dem_path the node takes the launch's `dem` (the simulator's DEM file, centred) or `world` + `seed`
+#  (+ world_args): the simulator's ground-truth terrain, rebuilt with ezrassor_sim_bullet.terrain_gen)
+dem_downsample: 2              # average k x k DEM cells into one: the moon world's 0.25 m -> 0.5 m (faster)
 # --- inputs / outputs ---
 input: depth                   # depth: depth/image_raw + depth/camera_info | cloud: depth/points (any frame, via tf)
 map_frame: map                 # frame of park_ranger/pose and park_ranger/weights

@@ -23,7 +23,7 @@ from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_rpy, rpy_from_quat
 from ezrassor_autonomy.park_ranger.filter import ParkRanger, ParkRangerConfig
 from ezrassor_autonomy.park_ranger.local_dem import (depth_to_local_dem, level_from_base, points_to_local_dem)
-from ezrassor_autonomy.park_ranger.map_dem import load_map_dem
+from ezrassor_autonomy.park_ranger.map_dem import downsample_mean, load_map_dem
 
 
 def camera_mount(x, z, pitch_deg):
@@ -37,6 +37,21 @@ def camera_mount(x, z, pitch_deg):
     return t
 
 
+def simulator_world_dem(world, seed, world_args, downsample):
+    """Simulation only: the ground-truth terrain of the simulator's world (the DEM an orbiter would provide).
+    Imported lazily so the node has no simulator dependency otherwise."""
+    from ezrassor_sim_bullet.terrain_gen import make_world
+    spec = make_world(world, seed=seed, texture=False, **world_args)
+    h = np.asarray(spec.heights, dtype=np.float64)
+    cell, origin = float(spec.cell_m), tuple(spec.origin_xy)
+    k = int(downsample)
+    if k > 1:
+        h = downsample_mean(h, k)
+        origin = (origin[0] + (k - 1) * cell / 2.0, origin[1] + (k - 1) * cell / 2.0)
+        cell *= k
+    return h, cell, origin
+
+
 class ParkRangerNode:
     def __init__(self):
         p = lambda name, default: rospy.get_param("~" + name, default)  # noqa: E731
@@ -46,6 +61,12 @@ class ParkRangerNode:
         self.dem_origin = tuple(origin) if origin else None
         self.dem_down = int(p("dem_downsample", 1))
         self.dem_centred = bool(p("dem_centred", False))
+        # launch/autonomy.launch passes the simulator's choice: `dem` (the file the simulator drives on, centred
+        # on the origin like its "dem" world) or `world` + `seed` (+ `world_args`) to rebuild its terrain
+        self.sim_dem = p("dem", "")
+        self.sim_world = p("world", "")
+        self.sim_seed = int(p("seed", 0))
+        self.sim_world_args = dict(p("world_args", {}) or {})
         self.input = p("input", "depth")
         if self.input not in ("depth", "cloud"):
             raise ValueError(f"~input must be 'depth' or 'cloud', got {self.input!r}")
@@ -84,10 +105,18 @@ class ParkRangerNode:
         if self.filter is not None:
             return True
         try:
-            h, cell, origin = load_map_dem(self.dem_path, self.dem_cell, self.dem_origin, self.dem_down,
-                                            self.dem_centred)
+            if self.dem_path:
+                h, cell, origin = load_map_dem(self.dem_path, self.dem_cell, self.dem_origin, self.dem_down,
+                                                self.dem_centred)
+            elif self.sim_dem:
+                h, cell, origin = load_map_dem(self.sim_dem, self.dem_cell, None, self.dem_down, centred=True)
+            elif self.sim_world:
+                h, cell, origin = simulator_world_dem(self.sim_world, self.sim_seed, self.sim_world_args,
+                                                      self.dem_down)
+            else:
+                raise ValueError("set ~dem_path (a map DEM), ~dem or ~world (the simulator's terrain)")
             self.filter = ParkRanger(h, cell, origin, self.cfg)
-        except (OSError, ValueError, ImportError) as exc:
+        except (OSError, ValueError, ImportError, TypeError) as exc:
             rospy.logwarn_throttle(10.0, f"park_ranger: no map DEM yet ({exc}); waiting")
             return False
         rospy.loginfo(f"park_ranger: DEM {h.shape[1]}x{h.shape[0]} cells of {cell:.3g} m, origin {origin}, "
