@@ -22,8 +22,8 @@ Model
   ContactMu2 | ContactFDir1 | ContactSlip1 | ContactSlip2 | ContactSoftERP | ContactSoftCFM with fdir1 = the
   wheel's rolling direction in the contact plane (axle x normal), soft ERP/CFM from Gazebo-style kp/kd.
   Friction coefficients combine with the surface's by min(), as Gazebo does.
-- Rays: `GeomRay` against the terrain and the geoms whose bounding boxes the segment crosses (prefiltered
-  vectorised in numpy). pyode has no batch ray call, so the casts themselves are one ODE call per ray.
+- Rays: `GeomRay` against the terrain (bracketed in numpy first) and the geoms whose oriented bounding boxes
+  the segment crosses (prefiltered vectorised in numpy). pyode has no batch ray call, so the casts themselves are one ODE call per ray.
 - Rendering: PyBullet keeps drawing the camera. With render=True the backend owns a PyBullet DIRECT client
   (a `BulletBackend` that is never stepped) holding the same terrain, obstacles and rover; before each render
   its rover base and joints are reset to the ODE state.
@@ -271,26 +271,38 @@ def hull_box(vertices):
     return m + R @ ((lo + hi) / 2.0), R, hi - lo
 
 
-def ray_aabb_mask(origins, ends, boxes):
-    """(n, m) bool: segment origin->end overlaps each AABB (m, 6) = (xmin, xmax, ymin, ymax, zmin, zmax)."""
-    o = origins[:, None, :]
-    d = (ends - origins)[:, None, :]
-    lo = boxes[None, :, 0::2]
-    hi = boxes[None, :, 1::2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / d
-        t1 = (lo - o) * inv
-        t2 = (hi - o) * inv
-    tmin = np.where(np.isnan(t1), -np.inf, np.minimum(t1, t2))
-    tmax = np.where(np.isnan(t2), np.inf, np.maximum(t1, t2))
-    # axis-parallel rays (d = 0): inside the slab -> unbounded, outside -> empty
-    par = (d == 0)
-    inside = (o >= lo) & (o <= hi)
-    tmin = np.where(par, np.where(inside, -np.inf, np.inf), tmin)
-    tmax = np.where(par, np.where(inside, np.inf, -np.inf), tmax)
-    enter = np.maximum(tmin.max(axis=2), 0.0)
-    leave = np.minimum(tmax.min(axis=2), 1.0)
-    return enter <= leave
+def ray_obb_mask(origins, ends, centres, rotations, half, pad=1e-3, chunk=50000):
+    """(n, m) bool: segment origin->end (n, 3) meets each oriented box (centres (m, 3), rotations (m, 3, 3) with
+    the box axes as columns, half extents (m, 3)), grown by `pad`. Bounding-sphere distance first (one
+    (n, m) pass), then the slab test in the box frame for the pairs left, vectorised."""
+    n, m = len(origins), len(centres)
+    out = np.zeros((n, m), dtype=bool)
+    half = np.asarray(half, dtype=float) + pad
+    r2 = np.einsum("mi,mi->m", half, half)
+    d_all = ends - origins
+    dd = np.maximum(np.einsum("ni,ni->n", d_all, d_all), 1e-300)
+    for s0 in range(0, n, chunk):
+        o, d = origins[s0:s0 + chunk], d_all[s0:s0 + chunk]
+        oc = centres[None, :, :] - o[:, None, :]                                  # (k, m, 3)
+        t = np.clip(np.einsum("kmi,ki->km", oc, d) / dd[s0:s0 + chunk, None], 0.0, 1.0)
+        gap = oc - t[:, :, None] * d[:, None, :]
+        near = np.einsum("kmi,kmi->km", gap, gap) <= r2[None, :]
+        ki, mi = np.nonzero(near)
+        if len(ki) == 0:
+            continue
+        R = rotations[mi]                                                         # (p, 3, 3)
+        ol = np.einsum("pi,pij->pj", o[ki] - centres[mi], R)                     # R^T (o - c)
+        dl = np.einsum("pi,pij->pj", d[ki], R)
+        lo, hi = -half[mi], half[mi]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t1 = (lo - ol) / dl
+            t2 = (hi - ol) / dl
+        par = np.abs(dl) < 1e-15
+        inside = (ol >= lo) & (ol <= hi)
+        tmin = np.where(par, np.where(inside, -np.inf, np.inf), np.minimum(t1, t2))
+        tmax = np.where(par, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
+        out[s0 + ki, mi] = np.maximum(tmin.max(axis=1), 0.0) <= np.minimum(tmax.min(axis=1), 1.0)
+    return out
 
 
 def _rot9(R):
@@ -362,6 +374,7 @@ class OdeBackend(PhysicsBackend):
         self.terrain_mu = 1.0
         self._static = {}          # geom -> (handle, mu)
         self._obstacle_geoms = []  # (geom, handle)
+        self._half = {}            # geom -> half extents of its oriented bounding box (ray prefilter)
         self.obstacle_handles = []
         self.rover = None
         self._contacts = []        # after a step: (joint, rover geom info, other handle, normal, position)
@@ -421,11 +434,12 @@ class OdeBackend(PhysicsBackend):
             self._render.add_terrain(heights, cell_m, origin_xy, texture, friction)
         return TERRAIN_HANDLE
 
-    def _add_static(self, geom):
+    def _add_static(self, geom, half):
         handle = len(self.obstacle_handles) + 1
         self.obstacle_handles.append(handle)
         self._static[geom] = (handle, float(self.cfg["obstacle_mu"]))
         self._obstacle_geoms.append((geom, handle))
+        self._half[geom] = half
         return handle
 
     def add_box(self, center, size, yaw=0.0, rgba=RGBA_BOX):
@@ -436,7 +450,7 @@ class OdeBackend(PhysicsBackend):
         geom.setRotation(_rot9(rpy_matrix(0.0, 0.0, yaw)))
         if self._render is not None:
             self._render.add_box(center, size, yaw, rgba)
-        return self._add_static(geom)
+        return self._add_static(geom, np.asarray(size, dtype=float) / 2.0)
 
     def add_convex(self, center, vertices, yaw=0.0, rgba=RGBA_BOULDER):
         v = np.asarray(vertices, dtype=float)
@@ -448,14 +462,16 @@ class OdeBackend(PhysicsBackend):
             cen, r = hull_sphere(v)
             geom = self.ode.GeomSphere(self.static_space, float(r))
             geom.setPosition(tuple(c + Rz @ cen))
+            half = np.full(3, r)
         else:
             cen, R, size = hull_box(v)
             geom = self.ode.GeomBox(self.static_space, tuple(float(s) for s in size))
             geom.setPosition(tuple(c + Rz @ cen))
             geom.setRotation(_rot9(Rz @ R))
+            half = np.asarray(size) / 2.0
         if self._render is not None:
             self._render.add_convex(center, vertices, yaw, rgba)
-        return self._add_static(geom)
+        return self._add_static(geom, half)
 
     # --- rover -------------------------------------------------------------------------------------------
     def load_rover(self, urdf_text, params=None):
@@ -494,10 +510,13 @@ class OdeBackend(PhysicsBackend):
                     kind, dims = "sphere", (dims[0],)
                 if kind == "box":
                     g = ode.GeomBox(self.rover_space, tuple(dims))
+                    self._half[g] = np.asarray(dims, dtype=float) / 2.0
                 elif kind == "sphere":
                     g = ode.GeomSphere(self.rover_space, dims[0])
+                    self._half[g] = np.full(3, dims[0])
                 else:
                     g = ode.GeomCylinder(self.rover_space, dims[0], dims[1])   # axis local z, like URDF
+                    self._half[g] = np.array([dims[0], dims[0], dims[1] / 2.0])
                 g.setBody(body)
                 g.setOffsetPosition(tuple(Tg[:3, 3] - bd["com"]))
                 g.setOffsetRotation(_rot9(Tg[:3, :3]))
@@ -725,7 +744,7 @@ class OdeBackend(PhysicsBackend):
         every cell; ODE casts only from the first sample where the ray (up to the next sample) dips below an
         upper bound of the surface within a cell (max corner height, dilated by one cell) to the first sample
         that lies below the surface for certain (bilinear height minus the worst triangle-vs-bilinear gap).
-        Obstacles and rover links are cast only for rays whose segment crosses their bounding boxes."""
+        Obstacles and rover links are cast only for rays whose segment crosses their oriented bounding boxes."""
         origins = np.asarray(origins, dtype=float).reshape(-1, 3)
         ends = np.asarray(ends, dtype=float).reshape(-1, 3)
         if origins.shape != ends.shape:
@@ -739,8 +758,10 @@ class OdeBackend(PhysicsBackend):
         unit = np.where(ok[:, None], d / np.where(ok, length, 1.0)[:, None], 0.0)
         others = self._obstacle_geoms + getattr(self, "_aabb_geoms", [])
         if others and n:
-            boxes = np.array([g.getAABB() for g, _ in others], dtype=float)
-            cand = ray_aabb_mask(origins, ends, boxes) & ok[:, None]
+            cen = np.array([g.getPosition() for g, _ in others], dtype=float)
+            rot = np.array([g.getRotation() for g, _ in others], dtype=float).reshape(-1, 3, 3)
+            half = np.array([self._half[g] for g, _ in others], dtype=float)
+            cand = ray_obb_mask(origins, ends, cen, rot, half) & ok[:, None]
         else:
             cand = np.zeros((n, 0), dtype=bool)
         ray, collide = self._ray, self.ode.collide

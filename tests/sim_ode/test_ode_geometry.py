@@ -273,3 +273,23 @@ def test_render_uses_ode_pose(renderer):
         pw = pts @ T[:3, :3].T + T[:3, 3]
         face = np.isfinite(ray) & (np.abs(pw[:, 0] - (box.x - box.size[0] / 2)) < 0.005) & (pw[:, 2] > 0.05)
         assert face.sum() > 5
+
+
+def test_ray_obb_prefilter_against_sampling():
+    """The vectorised segment/oriented-box prefilter never drops a pair that dense sampling finds."""
+    from ezrassor_autonomy.geometry import rpy_matrix
+    rng = np.random.default_rng(0)
+    m = 6
+    c = rng.uniform(-1, 1, (m, 3))
+    R = np.array([rpy_matrix(*rng.uniform(-3, 3, 3)) for _ in range(m)])
+    h = rng.uniform(0.05, 0.4, (m, 3))
+    o = rng.uniform(-2, 2, (2000, 3))
+    e = o + rng.normal(size=(2000, 3))
+    mask = po.ray_obb_mask(o, e, c, R, h, pad=0.0)
+    ts = np.linspace(0.0, 1.0, 2001)
+    pts = o[:, None, :] + ts[None, :, None] * (e - o)[:, None, :]
+    sampled = np.stack([np.all(np.abs(np.einsum("nti,ij->ntj", pts - c[k], R[k])) <= h[k], axis=2).any(axis=1)
+                        for k in range(m)], axis=1)
+    assert sampled.sum() > 50
+    assert not np.any(sampled & ~mask)
+    assert (mask & ~sampled).sum() <= 3          # only grazing segments between samples
