@@ -7,3 +7,10 @@ from rosutil import run_rostest
 @pytest.mark.ros
 def test_park_ranger_node_rostest():
     run_rostest("park_ranger.test")
+
+
+@pytest.mark.ros
+@pytest.mark.sim
+@pytest.mark.slow
+def test_park_ranger_with_the_simulator_rostest():
+    run_rostest("park_ranger_sim.test", timeout=400)
