@@ -7,6 +7,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+import tf2_ros
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
@@ -31,6 +32,8 @@ class SimBridgeTopics(unittest.TestCase):
         self.clock = []
         rospy.Subscriber("/clock", Clock, lambda m: self.clock.append(m.clock.to_sec()), queue_size=1000)
         self.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=1)
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
     def _cb(self, msg, topic):
         with self.lock:
@@ -107,6 +110,12 @@ class SimBridgeTopics(unittest.TestCase):
         with self.lock:
             gt2 = rc.odometry_to_numpy(self.last["ground_truth/odom"])
         self.assertLess(abs(gt2["linear"][0]), 0.02)
+        # publish_odom_tf: odom -> base_link follows wheel odometry
+        with self.lock:
+            odom2 = rc.odometry_to_numpy(self.last["wheel_odom"])
+        tf = self.tf_buffer.lookup_transform("odom", "base_link", rospy.Time(0), rospy.Duration(5.0))
+        T = rc.transform_to_matrix(tf)
+        self.assertAlmostEqual(T[0, 3], odom2["position"][0], delta=0.02)
 
 
 def _lin(v):
