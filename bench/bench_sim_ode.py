@@ -2,7 +2,7 @@
 
 1. Real-time factor: make_world("moon", seed=0, size_m=32) (craters, boulders), the rover drives an arc at
    0.3 m/s / 0.1 rad/s with cmd_vel at 10 Hz, 3 interleaved runs of BENCH_SIM_SECONDS/3 (default 20 s in all)
-   per backend, median; RTF = sim s / wall s. Both at 1/120 s steps; ODE also at Gazebo's 0.01 s world step.
+   per backend, median; RTF = sim s / wall s, and sim s / CPU s (steadier on the shared machine). Both at 1/120 s steps; ODE also at Gazebo's 0.01 s world step.
 2. Slip vs slope: slope worlds of 0, 5, 10, 15 deg, 0.3 m/s uphill for 10 s.
    slip = 1 - (distance along the surface) / (wheel-encoder distance), with the simulator's regolith slip model
    on (the default) and off (contact physics only: what each engine's friction alone gives).
@@ -44,10 +44,10 @@ def drive(sim, v, w, seconds, period=0.1):
 def rtf(backend, spec, seconds, overrides=None):
     with make(backend, spec, overrides) as sim:
         sim.step(0.5)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         drive(sim, 0.3, 0.1, seconds)
-        wall = time.perf_counter() - t0
-        return seconds / wall, 1.0 / sim.dt
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        return seconds / wall, 1.0 / sim.dt, seconds / cpu
 
 
 def slope_slip(backend, deg, regolith):
@@ -74,15 +74,23 @@ def main():
     out = {}
     moon = make_world("moon", seed=0, size_m=32.0, texture=False)
     runs = {"bullet": [], "ode": [], "ode_100hz": []}
+    cpu = {"bullet": [], "ode": [], "ode_100hz": []}
     for _ in range(3):              # interleaved, median of 3: the 2 cores are shared with other work
         for be in ("bullet", "ode"):
-            r, hz = rtf(be, moon, SIM_SECONDS / 3)
+            r, hz, rc = rtf(be, moon, SIM_SECONDS / 3)
             runs[be].append(r)
-        runs["ode_100hz"].append(rtf("ode", moon, SIM_SECONDS / 3, overrides={"time_step": 0.01})[0])
+            cpu[be].append(rc)
+        r, _, rc = rtf("ode", moon, SIM_SECONDS / 3, overrides={"time_step": 0.01})
+        runs["ode_100hz"].append(r)
+        cpu["ode_100hz"].append(rc)
     for be in ("bullet", "ode"):
         out[f"rtf_{be}_physics_{int(round(hz))}hz"] = round(float(np.median(runs[be])), 2)
-        print(f"{be}: RTF {out[f'rtf_{be}_physics_120hz']:.1f} at {hz:.0f} Hz physics (runs {np.round(runs[be], 1)})")
+        out[f"rtf_cpu_{be}_physics_{int(round(hz))}hz"] = round(float(np.median(cpu[be])), 2)
+        print(f"{be}: RTF {out[f'rtf_{be}_physics_120hz']:.1f} wall, {out[f'rtf_cpu_{be}_physics_120hz']:.1f} "
+              f"per CPU second at {hz:.0f} Hz physics (wall runs {np.round(runs[be], 1)})")
     out["rtf_ode_physics_100hz_gazebo_step"] = round(float(np.median(runs["ode_100hz"])), 2)
+    out["rtf_cpu_ode_physics_100hz_gazebo_step"] = round(float(np.median(cpu["ode_100hz"])), 2)
+    out["rtf_cpu_ratio_ode_over_bullet"] = round(out["rtf_cpu_ode_physics_120hz"] / out["rtf_cpu_bullet_physics_120hz"], 3)
     out["rtf_ratio_ode_over_bullet"] = round(out["rtf_ode_physics_120hz"] / out["rtf_bullet_physics_120hz"], 3)
     for regolith in (True, False):
         tag = "" if regolith else "_contact_only"
