@@ -185,7 +185,8 @@ def horizon_row(f):
 
 # ------------------------------------------------------------------------------------------------------------
 
-def main():
+def main(argv=()):
+    timing_only = "--timing-only" in argv          # re-measure speed when the machine is quiet; prints only
     from ezrassor_sim_bullet.terrain_gen import make_world
     from ezrassor_sim_bullet.world import SimConfig, Simulation
     from od_worlds import frames, hazard_field
@@ -224,6 +225,11 @@ def main():
     figures["frame_valid_pixels"] = ours.n_valid
     figures["load_average_1min_at_timing"] = round(os.getloadavg()[0], 2)
     figures["cpu_count"] = os.cpu_count()
+
+    if timing_only:
+        for key in sorted(figures):
+            print(f"  {key:<40} {figures[key]}")
+        return
 
     # ---- 2. quality on seeded worlds
     variants = {
@@ -278,4 +284,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
