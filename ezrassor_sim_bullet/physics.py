@@ -132,7 +132,8 @@ class BulletBackend(PhysicsBackend):
                                          deterministicOverlappingPairs=1)
         self.renderer = "tiny"
         if renderer == "egl":
-            self.renderer = "egl" if self._load_egl() else "tiny"
+            # the GUI has its own OpenGL context (same pinhole as EGL); headless needs the EGL plugin
+            self.renderer = "egl" if (gui or self._load_egl()) else "tiny"
         elif renderer != "tiny":
             raise ValueError(f"renderer must be 'egl' or 'tiny', got {renderer!r}")
         # per-step calls bypass BulletClient's attribute wrapper (measurable at thousands of steps/s)
