@@ -35,6 +35,7 @@ solver:
   outlier_sigma: 3.0          # residual cut (sigmas) in the robust attitude fit
   centroid_floor_px: 0.02     # floor of the per-star centroid sigma used for fit weights
   tilt_sigma_deg: 0.015       # 1-sigma error of the tilt sensor's vertical, added to the reported covariance
+  unknown_tilt_sigma_deg: 2.0 # ... and the assumed 1-sigma tilt when no vertical is given (optical axis taken as up)
   fov_blind_min_deg: 10.0     # FOV-blind search range (horizontal FOV, degrees)
   fov_blind_max_deg: 45.0
   fov_blind_step: 0.03        # relative focal tolerance per FOV hypothesis (hypotheses spaced 2x this)

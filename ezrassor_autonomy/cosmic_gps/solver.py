@@ -37,6 +37,7 @@ class SolverConfig:
     outlier_sigma: float = 3.0
     centroid_floor_px: float = 0.02
     tilt_sigma_deg: float = 0.0
+    unknown_tilt_sigma_deg: float = 2.0
     fov_blind_min_deg: float = 10.0
     fov_blind_max_deg: float = 45.0
     fov_blind_step: float = 0.03
@@ -157,7 +158,8 @@ def solve(image, t, camera, body="earth", up_cam=None, config=None, ut1_utc=None
             return Fix(False, body, f"no verified star match ({n_det} stars found)", detected=n_det, tilt_deg=tilt)
     tm["identify"] = (_time.perf_counter() - t1) * 1e3
     t2 = _time.perf_counter()
-    fix = _refine_and_locate(det, cam, ident, cfg, t, body, up, ut1_utc, fit_scale=fov_blind)
+    tilt_sigma = cfg.tilt_sigma_deg if up_cam is not None else cfg.unknown_tilt_sigma_deg
+    fix = _refine_and_locate(det, cam, ident, cfg, t, body, up, ut1_utc, tilt_sigma, fit_scale=fov_blind)
     fix.tilt_deg = tilt
     tm["position"] = (_time.perf_counter() - t2) * 1e3
     tm["total"] = (_time.perf_counter() - t0) * 1e3
@@ -198,7 +200,7 @@ def _identify(det, cam, cfg, rel_tol=0.0, n_bright=None):
                     min_matches=cfg.min_matches, path=cfg.catalog_path)
 
 
-def _refine_and_locate(det, cam, ident, cfg, t, body, up, ut1_utc, fit_scale=False):
+def _refine_and_locate(det, cam, ident, cfg, t, body, up, ut1_utc, tilt_sigma_deg, fit_scale=False):
     cat = load_bsc(cfg.catalog_path)
     frame = skymod.body_frame(body, t, ut1_utc)
     xy_n = _normalised(cam, det.xy)
@@ -232,7 +234,7 @@ def _refine_and_locate(det, cam, ident, cfg, t, body, up, ut1_utc, fit_scale=Fal
     zen = R_app @ up
     lat, lon = frame.latlon_from_apparent(zen)
     P = attitude_covariance(app, w, sig)
-    cov = position_covariance_m2(P, zen, frame, math.radians(cfg.tilt_sigma_deg))
+    cov = position_covariance_m2(P, zen, frame, math.radians(tilt_sigma_deg))
     fov = math.degrees(2.0 * math.atan(cam.width / 2.0 / (cam.fx / scale)))
     ra = np.degrees(r) * 3600.0
     matched = [(cat.names[c], int(cat.hr[c]), float(cat.vmag[c]), float(det.xy[i, 0]), float(det.xy[i, 1]),

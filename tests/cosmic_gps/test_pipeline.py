@@ -140,6 +140,8 @@ def test_tilt_correction_and_uncorrected_tilt():
     assert _err_km(corrected, truth) < 0.1
     # uncorrected, the tilt maps 1:1 into position: 111.2 km per degree on Earth
     assert abs(_err_km(blind, truth) - 111.2 * tilt) < 0.5
+    # and without a vertical the reported error says so (unknown_tilt_sigma_deg), instead of claiming metres
+    assert blind.error_m > 1e3 * _err_km(blind, truth) and corrected.error_m < 100.0
     # a tilt-sensor error of 0.015 deg gives ~1.7 km
     rot = simulate._rotation_about([1.0, 0.0, 0.0], math.radians(0.015))
     noisy = solver.solve(img, T0, cam, "earth", up_cam=rot @ truth.up_cam)
