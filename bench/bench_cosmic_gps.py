@@ -216,11 +216,20 @@ def main():
         fig[key] = round(100.0 * float(np.mean(ee[m] <= 2.0 * ss[m])), 1) if m.any() else float("nan")
     fig["load_average_1min"] = round(os.getloadavg()[0], 2)
     fig["images_lt6_stars"] = int((col("n_view") < 6).sum())
+    # success by field of view (the peer's default database is built for 10-30 deg)
+    for lo, hi in ((12, 20), (20, 30), (30, 40.01)):
+        band = lambda r, lo=lo, hi=hi: lo <= r["fov"] < hi  # noqa: E731
+        tag = f"fov_{int(lo)}_{int(round(hi))}"
+        fig[f"ours_success_{tag}_pct"] = round(100.0 * float(np.mean(col("ok", band) > 0.5)), 1)
+        if peer is not None:
+            pb = lambda r, lo=lo, hi=hi: lo <= r["fov"] < hi and "peer_ok" in r  # noqa: E731
+            fig[f"peer_earth_success_{tag}_pct"] = round(100.0 * float(np.mean(col("peer_ok", pb) > 0.5)), 1)
     fig["peer"] = "cedar-solve 0.5.1" if peer is not None else "unavailable"
     os.makedirs(OUT_DIR, exist_ok=True)
     np.savez(os.path.join(OUT_DIR, "cosmic_gps_cases.npz"),
              **{k: np.array([r.get(k, np.nan) for r in rows], dtype=object if k == "body" else float)
-                for k in ("body", "fov", "lat", "lon", "est_lat", "est_lon", "err", "ok", "n_view")})
+                for k in ("body", "fov", "lat", "lon", "est_lat", "est_lon", "err", "ok", "n_view", "peer_ok",
+                          "peer_err")})
     write_result("cosmic_gps", fig)
 
 
