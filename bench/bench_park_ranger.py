@@ -3,10 +3,11 @@
 Synthetic trials: a random start anywhere on the DEM (uniform prior over all cells), 10 updates ~2 m apart,
 synthetic local DEMs from the true pose (DEM heights + noise, random points in the camera wedge 0.5-10 m ahead,
 74 deg HFOV). "nominal": 5 % odometry noise, 2 deg heading error, 3 cm height noise; "hard": 15 %, 8 deg, 20 cm
-and the 4th view taken somewhere else (an outlier). Success = estimate within 2 m of the truth
-after the 10th update. Simulator trials: the same on PyBullet depth frames (320x240) of a moon world with
-its boulders (bodies, not in the DEM). Baseline: a per-particle Python loop like the original (gather each particle's patch,
+and the 4th view taken somewhere else (an outlier). Success = estimate within 2 m of the truth after the 10th
+update. Simulator trials: the same (nominal) on PyBullet depth frames (320x240) of a moon world with its boulders
+(bodies, not in the DEM). Baseline: a per-particle Python loop like the original (gather each particle's patch,
 two np.histogram calls, cv2.compareHist), timed on a subset of particles and scaled to the full DEM.
+Wall times depend on the load of the shared machine; CPU times are given next to them.
 """
 import math
 import os

@@ -33,7 +33,8 @@ class LocalGrid:
         """(forward, left) metres of every cell centre, each (n_forward, n_lateral)."""
         f = np.arange(self.n_forward, dtype=float)[:, None] * self.cell_m
         l = (np.arange(self.n_lateral, dtype=float)[None, :] - self.c0) * self.cell_m
-        return np.broadcast_to(f, (self.n_forward, self.n_lateral)), np.broadcast_to(l, (self.n_forward, self.n_lateral))
+        shape = (self.n_forward, self.n_lateral)
+        return np.broadcast_to(f, shape), np.broadcast_to(l, shape)
 
     def wedge_mask(self):
         """Cells whose centre lies inside the camera's horizontal view wedge (the only cells it can observe)."""

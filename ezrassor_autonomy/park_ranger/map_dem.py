@@ -28,8 +28,8 @@ def load_map_dem(path, cell_m=0.0, origin_xy=None, downsample=1, centred=False):
     """-> (heights float64 (ny, nx), cell_m, origin_xy (x, y) of heights[0, 0]).
 
     cell_m > 0 overrides the file's cell size; origin_xy overrides the file's origin; centred=True (or a file
-    with no origin) puts the DEM's centre on the map origin, as the simulator's "dem" world does. downsample k averages k x k cells (cell size k times larger; the origin
-    moves to the first block's centre)."""
+    with no origin) puts the DEM's centre on the map origin, as the simulator's "dem" world does.
+    downsample k averages k x k cells (cell size k times larger; the origin moves to the first block's centre)."""
     if not path:
         raise ValueError("no DEM path given")
     if not os.path.exists(path):
