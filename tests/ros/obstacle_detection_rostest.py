@@ -134,12 +134,16 @@ class ObstacleNode(unittest.TestCase):
         self.assertAlmostEqual(pitch, -math.radians(10.0), places=3)
 
     def test_3_all_nan_frame_gives_all_inf(self):
+        if self.mode == "cloud":
+            self.skipTest("input-independent; covered by the depth run")
         stamps = self.play(np.full((H, W), np.nan, np.float32), n=3)
         got = self.scans_for("combined", stamps)
         self.assertTrue(got, "an all-NaN frame must still publish a scan")
         self.assertTrue(np.all(np.isposinf(np.asarray(got[-1].ranges))))
 
     def test_4_stale_frames_are_dropped(self):
+        if self.mode == "cloud":
+            self.skipTest("input-independent; covered by the depth run")
         stamps = self.play(Scene().render(), age=3.0, n=3)
         self.assertEqual(self.scans_for("combined", stamps, timeout=2.0), [])
         fresh = self.play(Scene().render(), n=2)
