@@ -12,6 +12,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, PointCloud2
+from std_msgs.msg import Float32
 
 from ezrassor_autonomy import ros_convert as rc
 
@@ -32,6 +33,7 @@ class SimBridgeTopics(unittest.TestCase):
         self.clock = []
         rospy.Subscriber("/clock", Clock, lambda m: self.clock.append(m.clock.to_sec()), queue_size=1000)
         self.cmd = rospy.Publisher("cmd_vel", Twist, queue_size=1)
+        self.arm = rospy.Publisher("front_arm_instructions", Float32, queue_size=1, latch=True)
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
 
@@ -116,6 +118,20 @@ class SimBridgeTopics(unittest.TestCase):
         tf = self.tf_buffer.lookup_transform("odom", "base_link", rospy.Time(0), rospy.Duration(5.0))
         T = rc.transform_to_matrix(tf)
         self.assertAlmostEqual(T[0, 3], odom2["position"][0], delta=0.02)
+        # front_arm_instructions -1 lowers the arm at 0.75 rad/s, 0 holds it
+        def arm_angle():
+            with self.lock:
+                js = self.last["joint_states"]
+            return js.position[list(js.name).index("arm_front_hinge")]
+        a0 = arm_angle()
+        self.arm.publish(Float32(-1.0))
+        self.wait_sim(1.0)
+        self.arm.publish(Float32(0.0))
+        self.wait_sim(0.5)
+        a1 = arm_angle()
+        self.wait_sim(0.5)
+        self.assertAlmostEqual(a0 - a1, 0.75, delta=0.15)
+        self.assertAlmostEqual(arm_angle(), a1, delta=0.02)
 
 
 def _lin(v):
