@@ -62,7 +62,7 @@ class ObstacleConfig:
     neighbour_cells: int = 3             # preceding non-empty cells each cell is compared with
     range_min: float = 0.105             # m, LaserScan range_min; closer points are ignored
     range_max: float = 10.0              # m, LaserScan range_max; farther points are ignored
-    beam_count: int = 0                  # beams over the HFOV; 0 = image width (like the original)
+    beam_count: int = 320                # beams over the HFOV; 0 = image width (the original; aliases gaps)
     pixel_stride: int = 1                # use every n-th row and column (1 = full image)
     row_stride: int = 1                  # additionally use only every n-th row (columns keep beam coverage)
     scan_time: float = 1.0 / 30.0        # s, LaserScan scan_time
