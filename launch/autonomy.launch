@@ -6,7 +6,7 @@
          global_localization odometry/filtered + park_ranger/pose + cosmic_gps/fix -> tf map->odom
          park_ranger         (optional) depth + odometry/filtered + DEM -> park_ranger/pose
          cosmic_gps          (optional) sky_camera/image_raw + imu -> cosmic_gps/fix
-         wedge_bug           goal (action navigate_to_goal or /move_base_simple/goal) + scan + tf -> auto/cmd_vel
+         navigation          WedgeBug: goal (action navigate_to_goal or /move_base_simple/goal) + scan + tf -> auto/cmd_vel
          cmd_switch          manual/* and auto/* -> cmd_vel and arm/drum instructions, with a deadman
          routines            autonomous_toggles (drive, dig, dump, dock, full autonomy, stop)
        Everything lives in the robot namespace `ns`. With several rovers, set isolate_tf:=true so each rover
@@ -31,6 +31,9 @@
   <arg name="control" default="autonomy" doc="autonomy | gamepad | keyboard | dual (gamepad + autonomy)"/>
   <arg name="joystick_dev" default="/dev/input/js0"/>
   <arg name="navigation" default="true" doc="run the WedgeBug navigator"/>
+  <arg name="original_hike_test" default="false" doc="the original's 3 m gap test for holes; on rolling terrain it flags
+       shadows behind crests (measured: 11.4 % of beams on moon worlds, 40 beams in 23 of 30 frames on course50) and
+       finds no hole the depression test misses, so the stack runs without it"/>
   <arg name="planning_frame" default="map" doc="frame the navigator plans in: map (fused) or odom"/>
   <arg name="max_linear_velocity" default="0.4" doc="m/s"/>
   <arg name="max_angular_velocity" default="0.6" doc="rad/s"/>
@@ -43,6 +46,7 @@
 
     <node pkg="ezrassor_autonomy" type="obstacle_detection" name="obstacle_detection" respawn="true" respawn_delay="1">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/obstacle_detection.yaml"/>
+      <param name="enable_hike_test" value="$(arg original_hike_test)"/>
     </node>
 
     <node if="$(arg visual_odometry)" pkg="ezrassor_autonomy" type="visual_odometry" name="visual_odometry"
@@ -73,13 +77,13 @@
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/cosmic_gps.yaml"/>
     </node>
 
-    <include if="$(arg navigation)" file="$(find ezrassor_autonomy)/launch/navigation.launch">
-      <arg name="robot" value=""/>
-      <arg name="planning_frame" value="$(arg planning_frame)"/>
-      <arg name="cmd_vel_topic" value="auto/cmd_vel"/>
-      <arg name="max_linear_velocity" value="$(arg max_linear_velocity)"/>
-      <arg name="max_angular_velocity" value="$(arg max_angular_velocity)"/>
-    </include>
+    <node if="$(arg navigation)" pkg="ezrassor_autonomy" type="navigation" name="navigation" respawn="true">
+      <rosparam command="load" file="$(find ezrassor_autonomy)/config/navigation.yaml"/>
+      <param name="planning_frame" value="$(arg planning_frame)"/>
+      <param name="max_linear_velocity" value="$(arg max_linear_velocity)"/>
+      <param name="max_angular_velocity" value="$(arg max_angular_velocity)"/>
+      <param name="cmd_vel_topic" value="auto/cmd_vel"/>
+    </node>
 
     <include file="$(find ezrassor_autonomy)/launch/teleop.launch">
       <arg name="dev" value="$(arg joystick_dev)"/>

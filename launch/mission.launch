@@ -41,6 +41,11 @@
     <arg name="description" value="false"/>
   </include>
 
+  <!-- Wheel odometry's error under slip is a bias (6-7 % on course50), not white noise: report it as sigma 0.2 m/s so
+       the EKF leans on visual odometry for speed (measured on course50 seed 0: with the original's 0.001 variance the
+       fused estimate followed the wheels and was 2.5 m off after 49 m). -->
+  <param name="$(arg ns)/sim_bridge/wheel_odom_covariance" value="0.04"/>
+
   <include file="$(find ezrassor_autonomy)/launch/autonomy.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="spawn_x" value="$(arg spawn_x)"/>
@@ -55,6 +60,10 @@
     <arg name="navigation" value="$(arg navigation)"/>
     <arg name="control" value="$(arg control)"/>
   </include>
+
+  <!-- A goal given on the command line goes to rviz's goal topic (latched, so the navigator gets it when it is up). -->
+  <node if="$(eval goal_x != '')" pkg="rostopic" type="rostopic" name="mission_goal"
+        args="pub --latch /move_base_simple/goal geometry_msgs/PoseStamped '{header: {frame_id: map}, pose: {position: {x: $(arg goal_x), y: $(arg goal_y)}, orientation: {w: 1.0}}}'"/>
 
   <include if="$(arg record)" file="$(find ezrassor_autonomy)/launch/record.launch">
     <arg name="bag" value="$(arg bag)"/>

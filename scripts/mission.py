@@ -39,6 +39,9 @@ def parse_args(argv):
     ap.add_argument("--launch-arg", action="append", default=[], metavar="NAME:=VALUE",
                     help="extra roslaunch argument for mission.launch")
     ap.add_argument("--quiet", action="store_true", help="only the final summary")
+    ap.add_argument("--true-tolerance", type=float, default=1.0,
+                    help="m: the run succeeds when the navigator reports arrival AND the ground-truth distance to "
+                         "the goal is within this (the navigator only knows its estimate)")
     return ap.parse_args(argv)
 
 
@@ -99,7 +102,8 @@ def write_figures(run_dir, spec, truth, est, goal, errors):
     im = ax.imshow(spec.heights, origin="lower", extent=extent, cmap="gray")
     fig.colorbar(im, ax=ax, label="terrain height (m)")
     for ob in spec.obstacles:
-        ax.add_patch(plt.Circle((ob.x, ob.y), ob.footprint_radius, fill=False, color="orange"))
+        r = ob.footprint_radius() if callable(ob.footprint_radius) else ob.footprint_radius
+        ax.add_patch(plt.Circle((ob.x, ob.y), r, fill=False, color="orange"))
     if truth:
         t = np.array(truth)
         ax.plot(t[:, 1], t[:, 2], "g-", label="ground truth")
@@ -183,11 +187,18 @@ def main(argv=None):
             write_figures(run_dir, spec, mon.truth, mon.est, goal, errors)
         except Exception as exc:  # figures are a by-product: never lose the summary over them
             print(f"[mission] figures failed: {exc}")
+    summary["navigator_reached"] = summary.pop("reached", False)
+    summary["true_tolerance_m"] = args.true_tolerance
+    summary["reached"] = bool(summary["navigator_reached"] and
+                              summary.get("final_distance_to_goal_true_m", math.inf) <= args.true_tolerance)
     with open(os.path.join(run_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2, sort_keys=True)
     print("[mission] summary: " + json.dumps(summary, sort_keys=True))
     print(f"[mission] wrote {run_dir}/summary.json, trajectory.png, error_vs_distance.png"
           + ("" if args.no_record else ", mission.bag"))
+    print("[mission] " + ("GOAL REACHED" if summary["reached"] else "goal NOT reached") +
+          f" (true distance {summary.get('final_distance_to_goal_true_m', float('nan')):.2f} m, "
+          f"tolerance {args.true_tolerance:.2f} m)")
     return 0 if summary.get("reached") else 1
 
 

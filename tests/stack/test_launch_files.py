@@ -1,0 +1,50 @@
+"""Each launch file parses with its documented args, and the full stack comes up (rostest)."""
+import os
+import subprocess
+
+import pytest
+
+from rosutil import run_rostest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+LAUNCH_ARGS = {
+    "description.launch": [],
+    "sim.launch": [],
+    "autonomy.launch": ["park_ranger:=true", "cosmic_gps:=true", "control:=dual"],
+    "mission.launch": ["goal_x:=25", "record:=true", "bag:=/tmp/x.bag"],
+    "teleop.launch": [],
+    "obstacle_detection.launch": ["robot:=ezrassor1"],
+    "navigation.launch": ["robot:=ezrassor1"],
+    "odometry.launch": ["robot:=ezrassor1"],
+    "record.launch": ["bag:=/tmp/x.bag"],
+    "replay.launch": ["bag:=/tmp/x.bag"],
+}
+
+
+def test_every_launch_file_is_covered():
+    assert sorted(f for f in os.listdir(os.path.join(ROOT, "launch")) if f.endswith(".launch")) == sorted(LAUNCH_ARGS)
+
+
+@pytest.mark.parametrize("name", sorted(LAUNCH_ARGS))
+def test_launch_file_resolves(name):
+    """roslaunch --nodes resolves includes, args and every node's package/type."""
+    proc = subprocess.run(["roslaunch", "--nodes", os.path.join(ROOT, "launch", name), *LAUNCH_ARGS[name]],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stdout
+    assert proc.stdout.strip(), f"{name} starts no node"
+
+
+def test_autonomy_launch_nodes_per_option():
+    out = subprocess.run(["roslaunch", "--nodes", os.path.join(ROOT, "launch", "autonomy.launch"),
+                          "park_ranger:=true", "cosmic_gps:=true", "control:=dual", "ns:=rover7"],
+                         stdout=subprocess.PIPE, text=True, check=True).stdout.split()
+    for node in ["obstacle_detection", "visual_odometry", "ekf_localization", "global_localization", "park_ranger",
+                 "cosmic_gps", "navigation", "cmd_switch", "routines", "joystick", "joy_translator"]:
+        assert f"/rover7/{node}" in out, (node, out)
+
+
+@pytest.mark.ros
+@pytest.mark.sim
+def test_full_stack_comes_up():
+    run_rostest("stack.test", timeout=240)
