@@ -104,6 +104,7 @@ class NavParams:
     virtual_obstacle_time: float = 600.0
     seen_cell: float = 0.2
     unknown_grace_time: float = 4.0
+    start_free_radius: float = 1.5
 
     @classmethod
     def from_dict(cls, d):
@@ -177,8 +178,9 @@ class WedgeBug:
         self._mem_t = np.zeros(0)
         self._virt = np.zeros((0, 2))       # virtual obstacles (steep slope, stuck spot): not cleared by the scan
         self._virt_t = np.zeros(0)
-        fx, fy = np.meshgrid(np.linspace(-self.p.footprint_rear, self.p.footprint_front, 9),
-                             np.linspace(-self.p.footprint_half_width, self.p.footprint_half_width, 6))
+        m = self.p.turn_margin       # the seen-free test covers the outline plus the margin
+        fx, fy = np.meshgrid(np.linspace(-self.p.footprint_rear - m, self.p.footprint_front + m, 9),
+                             np.linspace(-self.p.footprint_half_width - m, self.p.footprint_half_width + m, 7))
         self._foot_samples = (fx.ravel(), fy.ravel())
         self._seen = None
         self._allow_unknown_until = -np.inf
@@ -390,7 +392,9 @@ class WedgeBug:
             px, py = v / w * np.sin(psi), v / w * (1.0 - np.cos(psi))
         else:
             px, py = v * tau, np.zeros_like(tau)
-        return self._sweep_clear(px, py, psi, rear_only=v > 0)
+        # driving (nearly) straight ahead moves the front into what the camera has just looked at: only the rear
+        # swing must stay in seen space; turning arcs must keep the whole outline in seen space
+        return self._sweep_clear(px, py, psi, rear_only=(v > 0 and abs(w) < 0.2))
 
     # seen-free space: a dense boolean grid (cells observed free by a beam or covered by the rover's footprint)
     def _grid_index(self, wx, wy):
@@ -430,8 +434,8 @@ class WedgeBug:
             ox, oy = x + c * sx - s * sy, y + s * sx + c * sy
             a = np.asarray(scan.angles, float)[::2]
             r = np.asarray(scan.ranges, float)[::2]
-            r = np.where(np.isposinf(r), scan.range_max, r)
-            r = np.where(np.isfinite(r), r - p.seen_cell, 0.0)        # stop short of the obstacle's cell
+            r = np.where(np.isposinf(r), scan.range_max - p.seen_cell, r)
+            r = np.where(np.isfinite(r), r - 2.0 * p.seen_cell, 0.0)  # stop well short of the obstacle's cell
             steps = np.arange(0.0, scan.range_max, p.seen_cell / 2)
             d = np.minimum(steps[None, :], r[:, None])
             ang = (yaw + syaw + a)[:, None]
@@ -476,7 +480,7 @@ class WedgeBug:
                 w = k * w
                 break
         else:
-            if self._turn_safe(theta):
+            if abs(theta) > 0.05 and self._turn_safe(theta):
                 self._v = 0.0
                 return self._cmd(0.0, w, TURNING, msg or "turning to the chosen direction", theta)
             return None
@@ -579,12 +583,11 @@ class WedgeBug:
         return self._step_mtg(pose)
 
     def _start_free_radius(self):
-        """At the first update of a goal the rover's turning circle is assumed free (it was put there)."""
+        """At the first update of a goal the disc of start_free_radius round the rover is assumed free."""
         if self._first_update:
             self._first_update = False
             p = self.p
-            return math.hypot(max(p.footprint_front, p.footprint_rear) + p.turn_margin,
-                              p.footprint_half_width + p.turn_margin) + 0.1
+            return p.start_free_radius
         return 0.0
 
     # ------------------------------------------------------------------ modes
