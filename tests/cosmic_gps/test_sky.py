@@ -9,7 +9,7 @@ from astropy.time import Time
 from astropy.utils import iers
 
 from ezrassor_autonomy.cosmic_gps import sky
-from ezrassor_autonomy.cosmic_gps.catalog import radec_to_xyz, xyz_to_radec
+from ezrassor_autonomy.cosmic_gps.catalog import radec_to_xyz
 
 iers.conf.auto_download = False
 ARCSEC = 1.0 / 3600.0
