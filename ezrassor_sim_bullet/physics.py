@@ -10,6 +10,7 @@ import importlib.util
 import os
 import re
 import tempfile
+import warnings
 
 import numpy as np
 
@@ -118,6 +119,12 @@ def sim_urdf_text(urdf_path, sphere_wheels=True, base_mass=0.01):
     return text
 
 
+# PyBullet's EGL plugin keeps one renderer per process: with two live EGL clients each corrupts the other's
+# images (measured), and disconnecting one segfaults the next render of the other. So at most one EGL backend
+# lives at a time; another one asked for meanwhile renders with TinyRenderer (correct, slower) and says so.
+_EGL_LIVE = set()
+
+
 class BulletBackend(PhysicsBackend):
     """PyBullet in DIRECT mode (headless); one private physics client per instance."""
 
@@ -125,17 +132,27 @@ class BulletBackend(PhysicsBackend):
         import pybullet
         from pybullet_utils import bullet_client
         self.pb = pybullet
+        if renderer not in ("egl", "tiny"):
+            raise ValueError(f"renderer must be 'egl' or 'tiny', got {renderer!r}")
         self.p = bullet_client.BulletClient(connection_mode=pybullet.GUI if gui else pybullet.DIRECT)
+        self._egl = False
+        self.renderer = "tiny"
+        if renderer == "egl":
+            if gui:      # the GUI has its own OpenGL context (same pinhole as EGL)
+                self.renderer = "egl"
+            elif _EGL_LIVE:
+                warnings.warn("another Simulation in this process holds the EGL renderer (PyBullet allows one); "
+                              "this one renders with TinyRenderer (frame.K follows)", RuntimeWarning, stacklevel=3)
+            elif self._load_egl():
+                self.renderer = "egl"
+                self._egl = True
+                _EGL_LIVE.add(id(self))
+            else:
+                warnings.warn("EGL renderer plugin failed to load; using TinyRenderer", RuntimeWarning, stacklevel=3)
         self.time_step = float(time_step)
         self.p.setGravity(0.0, 0.0, -float(gravity))
         self.p.setPhysicsEngineParameter(fixedTimeStep=self.time_step, numSolverIterations=int(solver_iterations),
                                          deterministicOverlappingPairs=1)
-        self.renderer = "tiny"
-        if renderer == "egl":
-            # the GUI has its own OpenGL context (same pinhole as EGL); headless needs the EGL plugin
-            self.renderer = "egl" if (gui or self._load_egl()) else "tiny"
-        elif renderer != "tiny":
-            raise ValueError(f"renderer must be 'egl' or 'tiny', got {renderer!r}")
         # per-step calls bypass BulletClient's attribute wrapper (measurable at thousands of steps/s)
         cid = {"physicsClientId": self.p._client}
         self._stepSimulation = functools.partial(pybullet.stepSimulation, **cid)
@@ -351,13 +368,21 @@ class BulletBackend(PhysicsBackend):
         return rgba[:, :, :3], zbuf
 
     def close(self):
-        if not self._closed:
-            self._closed = True
-            try:
-                self.p.disconnect()
-            except Exception:
-                pass
-            self._tmp.cleanup()
+        if self._closed:
+            return
+        self._closed = True
+        _EGL_LIVE.discard(id(self))
+        try:
+            self.p.disconnect()
+        except Exception:
+            pass
+        self._tmp.cleanup()
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:
+            pass
 
 
 def write_hull_obj(path, vertices):

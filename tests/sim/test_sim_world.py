@@ -11,14 +11,8 @@ pytestmark = pytest.mark.sim
 
 
 @pytest.fixture(scope="module")
-def box_hole_sims():
-    spec = make_world("box_hole", seed=0)
-    sims = {r: Simulation(spec, SimConfig(renderer=r)) for r in ("egl", "tiny")}
-    for s in sims.values():
-        s.step(0.5)
-    yield spec, sims
-    for s in sims.values():
-        s.close()
+def box_hole_spec():
+    return make_world("box_hole", seed=0)
 
 
 def test_named_worlds_ground_truth():
@@ -79,17 +73,24 @@ def test_rest_pose_and_imu_on_flat():
 
 
 @pytest.mark.parametrize("renderer", ["egl", "tiny"])
-def test_box_hole_depth_matches_ray_cast(box_hole_sims, renderer):
-    spec, sims = box_hole_sims
-    sim = sims[renderer]
-    frame = sim.render_rgbd()
+def test_box_hole_depth_matches_ray_cast(box_hole_spec, renderer):
+    spec = box_hole_spec
+    with Simulation(spec, SimConfig(renderer=renderer)) as sim:
+        sim.step(0.5)
+        assert sim.renderer == renderer
+        frame = sim.render_rgbd()
+        H, W = frame.depth.shape
+        vv, uu = np.mgrid[0:H:7, 0:W:7]
+        px = np.stack([uu.ravel(), vv.ravel()], axis=1)
+        ray = sim.ray_depth(pixels=px)
+    check_box_hole_frame(spec, frame, px, ray)
+
+
+def check_box_hole_frame(spec, frame, px, ray):
     H, W = frame.depth.shape
     assert frame.rgb.shape == (H, W, 3) and frame.rgb.dtype == np.uint8 and frame.depth.dtype == np.float32
     assert np.isnan(frame.depth[0]).all()                      # sky: no return
     # every 7th pixel: rendered depth vs an independent ray cast through the renderer's own K
-    vv, uu = np.mgrid[0:H:7, 0:W:7]
-    px = np.stack([uu.ravel(), vv.ravel()], axis=1)
-    ray = sim.ray_depth(pixels=px)
     ren = frame.depth[px[:, 1], px[:, 0]]
     both = np.isfinite(ray) & np.isfinite(ren)
     err = np.abs(ren[both] - ray[both])
@@ -124,6 +125,7 @@ def test_texture_lies_where_the_grid_says(renderer):
     spec.texture = tex
     with Simulation(spec, SimConfig(renderer=renderer, camera_width=80, camera_height=60,
                                     camera_far=40.0)) as sim:
+        assert sim.renderer == renderer
         sim.set_pose(-100.0, -100.0, 0.0)           # rover out of the way
         T = np.eye(4)
         T[:3, :3] = np.diag([1.0, -1.0, -1.0])      # looking straight down: image right = +x, up = +y
@@ -151,3 +153,25 @@ def test_rover_out_of_its_own_view_with_arms_raised():
         low = sim.render_rgbd()
     bottom = low.depth[-10:]
     assert np.nanmedian(bottom) < 0.5          # the drum, closer than the ground (0.65 m at the bottom row)
+
+
+def test_only_one_live_egl_simulation_per_process():
+    """PyBullet's EGL plugin is one renderer per process: a second live EGL Simulation falls back to Tiny
+    (with a warning) and both keep rendering their own scenes; once the first closes, EGL is free again."""
+    a = Simulation(make_world("box_hole", seed=0, texture=False), SimConfig(renderer="egl", camera_width=80,
+                                                                             camera_height=60))
+    try:
+        first = a.render_rgbd().depth
+        with pytest.warns(RuntimeWarning, match="TinyRenderer"):
+            b = Simulation(make_world("flat", seed=0, texture=False), SimConfig(renderer="egl", camera_width=80,
+                                                                                 camera_height=60))
+        assert a.renderer == "egl" and b.renderer == "tiny" and b.K[0, 2] == 40.0
+        b.render_rgbd()
+        b.close()
+        again = a.render_rgbd().depth
+        assert np.array_equal(np.isnan(first), np.isnan(again)) and np.nanmax(np.abs(first - again)) == 0.0
+    finally:
+        a.close()
+    with Simulation(make_world("flat", seed=0, texture=False), SimConfig(renderer="egl", camera_width=80,
+                                                                          camera_height=60)) as c:
+        assert c.renderer == "egl"
