@@ -24,7 +24,7 @@ ambiguous_variance_m2: 10000.0 # covariance floor (x, y) of an ambiguous fix: co
 publish_weights: true          # park_ranger/weights nav_msgs/OccupancyGrid (0-100 = weight / max weight)
 # --- the filter (ezrassor_autonomy/park_ranger/filter.py ParkRangerConfig) ---
 filter:
-  likelihood: zncc             # zncc (default, benchmark: bench_park_ranger) | residual | hist (the seed)
+  likelihood: residual         # residual (bench_park_ranger: best under noise + outliers) | zncc | hist (the seed)
   hist_method: correl          # for hist: correl (the seed) | chisqr | intersect | bhattacharyya
   hist_bins: 10                # for hist: bins per histogram, each over its own min..max (the seed)
   hist_power: 1.0              # for hist: weight *= similarity ** power (1 = the seed)

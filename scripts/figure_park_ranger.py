@@ -25,7 +25,7 @@ from prhelpers import lunar_dem, run_trial  # noqa: E402
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--likelihood", default="zncc", choices=("zncc", "residual", "hist"))
+    ap.add_argument("--likelihood", default="residual", choices=("zncc", "residual", "hist"))
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--cells", type=int, default=129)
     ap.add_argument("--cell-m", type=float, default=1.0)

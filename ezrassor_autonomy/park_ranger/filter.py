@@ -21,7 +21,7 @@ from .local_dem import make_local_grid
 
 @dataclass
 class ParkRangerConfig:
-    likelihood: str = "zncc"             # zncc | residual | hist
+    likelihood: str = "residual"         # residual (benchmark default) | zncc | hist (the seed)
     hist_method: str = "correl"          # compareHist method for "hist": correl | chisqr | intersect | bhattacharyya
     hist_bins: int = 10
     hist_power: float = 1.0              # weight *= similarity ** power (1 = the seed)
