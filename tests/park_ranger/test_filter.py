@@ -154,7 +154,7 @@ def test_two_identical_places_report_ambiguity_not_a_confident_wrong_fix(kind):
     assert np.linalg.eigvalsh(e.reported_cov(1e4)).min() >= 1e4 - 1e-6
 
 
-def test_heading_offsets_recover_a_large_heading_error():
+def test_multi_heading_option_converges_with_an_8_deg_heading_error():
     """The multi-heading option (best of several headings around the odometry heading, one DEM rotation per
     heading) works with an 8 deg heading error. (In these trials the single heading also converges, so the
     default stays [0]: the option costs one likelihood pass per heading.)"""
