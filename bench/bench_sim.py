@@ -33,17 +33,22 @@ def run(spec, cfg, camera_hz, seconds):
         render_ms = []
         t0 = time.perf_counter()
         c0 = time.process_time()
-        for _ in range(n):
+        chunk_t, chunks = t0, []
+        for k in range(n):
             sim.set_cmd_vel(0.3, 0.1)
             sim.step(period)
             if camera_hz:
                 r0 = time.perf_counter()
                 sim.render_rgbd()
                 render_ms.append((time.perf_counter() - r0) * 1e3)
+            if (k + 1) % 10 == 0:                       # RTF of each 1 s of sim time (10 cycles)
+                now = time.perf_counter()
+                chunks.append(10 * period / (now - chunk_t))
+                chunk_t = now
         wall = time.perf_counter() - t0
         cpu = time.process_time() - c0
         return (n * period / wall, (float(np.median(render_ms)) if render_ms else 0.0), sim.renderer,
-                n * period / max(cpu, 1e-9))
+                n * period / max(cpu, 1e-9), max(chunks) if chunks else 0.0)
 
 
 def drive(sim, v, w, seconds):
@@ -97,17 +102,18 @@ def main():
     spec = make_world("moon", seed=0)
     figures = {"sim_seconds_per_case": SIM_SECONDS, "physics_hz": 120,
                "load_average_1min_at_start": round(os.getloadavg()[0], 2), "cpu_count": os.cpu_count()}
-    rtf, _, _, rtf_cpu = run(spec, SimConfig(renderer="tiny"), 0, SIM_SECONDS * 2)
+    rtf, _, _, rtf_cpu, _ = run(spec, SimConfig(renderer="tiny"), 0, SIM_SECONDS * 2)
     figures["rtf_physics_only"] = round(rtf, 2)
     figures["rtf_cpu_physics_only"] = round(rtf_cpu, 2)
-    rtf240, _, _, _ = run(spec, SimConfig(renderer="tiny", time_step=1 / 240.0), 0, SIM_SECONDS)
+    rtf240, _, _, _, _ = run(spec, SimConfig(renderer="tiny", time_step=1 / 240.0), 0, SIM_SECONDS)
     figures["rtf_physics_only_240hz"] = round(rtf240, 2)
     for w, h in ((640, 480), (320, 240)):
         for renderer in ("egl", "tiny"):
             cfg = SimConfig(renderer=renderer, camera_width=w, camera_height=h)
-            rtf, ms, used, rtf_cpu = run(spec, cfg, 10.0, SIM_SECONDS)
+            rtf, ms, used, rtf_cpu, best = run(spec, cfg, 10.0, SIM_SECONDS)
             key = f"{used}_{w}x{h}_10hz"
             figures[f"rtf_{key}"] = round(rtf, 2)
+            figures[f"rtf_best_1s_{key}"] = round(best, 2)    # fastest 1 s of sim: least disturbed by others
             figures[f"rtf_cpu_{key}"] = round(rtf_cpu, 2)     # sim s per CPU s of this process (load-robust)
             figures[f"render_ms_median_{key}"] = round(ms, 1)
     figures["load_average_1min_at_end"] = round(os.getloadavg()[0], 2)
