@@ -19,6 +19,7 @@ LAUNCH_ARGS = {
     "odometry.launch": ["robot:=ezrassor1"],
     "record.launch": ["bag:=/tmp/x.bag"],
     "replay.launch": ["bag:=/tmp/x.bag"],
+    "multi_rover.launch": [],
 }
 
 
@@ -48,3 +49,20 @@ def test_autonomy_launch_nodes_per_option():
 @pytest.mark.sim
 def test_full_stack_comes_up():
     run_rostest("stack.test", timeout=240)
+
+
+def test_two_rovers_have_separate_nodes_and_tf_trees():
+    """Each rover's nodes live in its namespace and publish tf on <ns>/tf (no frame clashes)."""
+    import roslaunch.config
+    import roslaunch.xmlloader
+
+    cfg = roslaunch.config.ROSLaunchConfig()
+    roslaunch.xmlloader.XmlLoader().load(os.path.join(ROOT, "launch", "multi_rover.launch"), cfg, verbose=False)
+    nodes = {f"{n.namespace}{n.name}": n for n in cfg.nodes}
+    for ns in ("/ezrassor1/", "/ezrassor2/"):
+        for name in ("ekf_localization", "global_localization", "navigation", "robot_state_publisher"):
+            node = nodes[f"{ns}{name}"]
+            # relative remap targets resolve in the node's namespace at run time
+            remaps = {k: v if v.startswith("/") else node.namespace + v for k, v in node.remap_args}
+            assert remaps.get("/tf") == f"{ns}tf", (name, node.remap_args)
+            assert remaps.get("/tf_static") == f"{ns}tf_static", (name, node.remap_args)
