@@ -36,6 +36,7 @@ turn_margin: 0.15               # m, clearance the swept outline keeps from know
 seen_cell: 0.2                  # m, cell of the seen-free grid (the outline may only sweep space seen free or driven)
 unknown_grace_time: 4.0         # s, after backing up as far as possible, unseen space may be swept for this long
 start_free_radius: 1.5          # m, disc round the rover assumed free when a goal starts (it has room to turn where it stands)
+blind_steer_rate: 0.05          # rad/s, below this a forward arc counts as straight: only its rear swing must be in seen space
 
 # --- arrival, wedges, boundary following
 arrival_tolerance: 0.5          # m, Euclidean distance to the goal that counts as arrived

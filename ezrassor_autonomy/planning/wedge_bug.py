@@ -105,6 +105,7 @@ class NavParams:
     seen_cell: float = 0.2
     unknown_grace_time: float = 4.0
     start_free_radius: float = 1.5
+    blind_steer_rate: float = 0.05
 
     @classmethod
     def from_dict(cls, d):
@@ -394,9 +395,10 @@ class WedgeBug:
             px, py = v * tau, np.zeros_like(tau)
         # driving (nearly) straight ahead moves the front into what the camera has just looked at: only the rear
         # swing must stay in seen space; turning arcs must keep the whole outline in seen space
-        return self._sweep_clear(px, py, psi, rear_only=(v > 0 and abs(w) < 0.2))
+        return self._sweep_clear(px, py, psi, rear_only=(v > 0 and abs(w) < self.p.blind_steer_rate))
 
-    # seen-free space: a dense boolean grid (cells observed free by a beam or covered by the rover's footprint)
+    # seen-free space: a dense grid of the time each cell was last observed free by a beam or covered by the
+    # rover's footprint; older than memory_time counts as unseen again (odometry drift)
     def _grid_index(self, wx, wy):
         c = self.p.seen_cell
         ix = np.floor((np.asarray(wx) - self._seen_origin[0]) / c).astype(np.int64)
@@ -408,12 +410,12 @@ class WedgeBug:
     def _is_seen(self, wx, wy):
         ix, iy, ok = self._grid_index(wx, wy)
         out = np.zeros(ix.shape, bool)
-        out[ok] = self._seen[ix[ok], iy[ok]]
+        out[ok] = self._t - self._seen[ix[ok], iy[ok]] <= self.p.memory_time   # forgotten like the obstacles
         return out
 
     def _init_seen(self, x, y, half_size):
         n = int(2 * half_size / self.p.seen_cell) + 1
-        self._seen = np.zeros((n, n), bool)
+        self._seen = np.full((n, n), -np.inf, np.float32)     # time each cell was last seen free
         self._seen_origin = (x - half_size, y - half_size)
 
     def _mark_seen(self, scan, pose, extra_radius=0.0):
@@ -442,7 +444,7 @@ class WedgeBug:
             wx.append((ox + d * np.cos(ang)).ravel())
             wy.append((oy + d * np.sin(ang)).ravel())
         ix, iy, ok = self._grid_index(np.concatenate(wx), np.concatenate(wy))
-        self._seen[ix[ok], iy[ok]] = True
+        self._seen[ix[ok], iy[ok]] = self._t
 
     def _start_maneuver(self, kind, pose, state, msg, distance):
         resume = _BF if (self.mode == _BF or (self.mode == _MANEUVER and self._maneuver
