@@ -104,3 +104,14 @@ def test_catkin_lint_reports_no_errors():
 @pytest.mark.ros
 def test_robot_state_publisher_publishes_tf_tree_from_launch_file():
     run_rostest("description.test")
+
+
+def test_test_module_names_are_unique():
+    """pytest (rootdir-relative imports, no __init__.py) refuses two test files with one basename."""
+    seen = {}
+    for dirpath, _, files in os.walk(os.path.join(ROOT, "tests")):
+        for f in files:
+            if f.endswith(".py") and not dirpath.endswith(os.sep + "ros"):
+                seen.setdefault(f, []).append(os.path.relpath(os.path.join(dirpath, f), ROOT))
+    dupes = {k: v for k, v in seen.items() if len(v) > 1 and k != "conftest.py"}
+    assert not dupes, dupes
