@@ -78,6 +78,8 @@ def main():
     ap.add_argument("--quick", action="store_true", help="20 m per seed instead of the full course")
     ap.add_argument("--speed-only", action="store_true",
                     help="re-measure only VO and EKF speed (on a quieter machine) and update odometry.json")
+    ap.add_argument("--from-logs", action="store_true",
+                    help="replay the EKF on the course logs saved by the last full run (EKF tuning)")
     # under bench/run.py (runpy) sys.argv belongs to run.py: use the defaults then
     own = os.path.basename(sys.argv[0]) == os.path.basename(__file__)
     args = ap.parse_args(sys.argv[1:] if own else [])
@@ -93,9 +95,14 @@ def main():
     for seed in args.seeds:
         t0 = time.time()
         os.makedirs(OUT_DIR, exist_ok=True)
-        log = C.record_course(seed=seed, backends=BACKENDS, max_distance=20.0 if args.quick else None)
-        with open(os.path.join(OUT_DIR, f"odometry_log_seed{seed}.pkl"), "wb") as fh:
-            pickle.dump(log, fh)          # for offline replays (tuning without re-driving the course)
+        log_path = os.path.join(OUT_DIR, f"odometry_log_seed{seed}.pkl")
+        if args.from_logs:
+            with open(log_path, "rb") as fh:
+                log = pickle.load(fh)
+        else:
+            log = C.record_course(seed=seed, backends=BACKENDS, max_distance=20.0 if args.quick else None)
+            with open(log_path, "wb") as fh:
+                pickle.dump(log, fh)          # for offline replays (tuning without re-driving the course)
         print(f"seed {seed}: {log['truth'][-1, 7]:.1f} m in {log['truth'][-1, 0]:.0f} s sim, "
               f"recorded in {time.time() - t0:.0f} s wall")
         runs = {"raw_wheel": C.raw_wheel_curve(log)}
@@ -143,6 +150,7 @@ def main():
     figures["goal_met_fused_growth_le_0.5pct"] = bool(figures["fused_growth_pct"] <= 0.5)
     figures["goal_met_vo_20fps_320x240"] = bool(figures["vo_features_320x240_fps"] >= 20.0)
     figures["quick"] = bool(args.quick)
+    figures["from_saved_logs"] = bool(args.from_logs)
     plot(curves, os.path.join(OUT_DIR, "odometry_drift.png"))
     write_result("odometry", figures)
 

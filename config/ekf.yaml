@@ -54,7 +54,8 @@ odom1_queue_size: 5
 odom1_differential: false
 odom1_relative: false
 # VO failures are published with a huge covariance, so they hardly move the state; real outliers are gated.
-odom1_twist_rejection_threshold: 6.0
+# 10 sigma: at 6 good VO speeds in quick turns were dropped (course50 fused drift 0.35 % -> 0.30 % at 10).
+odom1_twist_rejection_threshold: 10.0
 
 # --- imu0: body IMU (sensor_msgs/Imu in imu_link, which is at the base_link origin).
 imu0: imu
