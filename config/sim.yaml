@@ -7,6 +7,7 @@ dem: ""                     # DEM file (.png + .json sidecar, .asc, .txt, .tif);
 spawn_x: ""                 # m, world frame; "" = the world's start pose
 spawn_y: ""                 # m
 spawn_yaw: ""               # rad
+physics: bullet             # bullet | ode (ODE with Gazebo-style wheel contact; parameters in config/physics_ode.yaml)
 physics_rate: 120.0         # Hz of the fixed physics step (240 gives the same motion within ~1 %, twice the cost)
 real_time_factor: 1.0       # sim seconds per wall second to aim for; 0 = as fast as possible
 clock_rate: 60.0            # Hz of /clock messages (at most one per physics step; sensor stamps are exact anyway)

@@ -54,7 +54,16 @@ class SimBridge:
         if physics_rate <= 0:
             raise ValueError(f"physics_rate must be > 0, got {physics_rate}")
         cfg["time_step"] = 1.0 / physics_rate
-        self.sim = Simulation(self.spec, SimConfig.from_dict(cfg))
+        physics = gp("~physics", "bullet")
+        if physics == "bullet":
+            self.sim = Simulation(self.spec, SimConfig.from_dict(cfg))
+        elif physics == "ode":
+            # ODE (Gazebo's engine) steps the bodies; PyBullet still renders the camera from ODE's poses
+            from ezrassor_sim_bullet.physics_ode import make_ode_simulation
+            self.sim = make_ode_simulation(self.spec, SimConfig.from_dict(cfg),
+                                           overrides={"time_step": cfg["time_step"]})
+        else:
+            raise ValueError(f"~physics must be 'bullet' or 'ode', got {physics!r}")
         sx, sy, syaw = self.spec.start
         spawn = [gp("~spawn_x", ""), gp("~spawn_y", ""), gp("~spawn_yaw", "")]
         if any(v != "" for v in spawn):

@@ -17,6 +17,7 @@
   <arg name="camera_height" default="240" doc="px"/>
   <arg name="camera_rate" default="10.0" doc="Hz"/>
   <arg name="real_time_factor" default="1.0" doc="sim/wall speed target of the simulator (0 = as fast as possible)"/>
+  <arg name="physics" default="bullet" doc="bullet | ode"/>
   <arg name="park_ranger" default="false" doc="run Park Ranger"/>
   <arg name="cosmic_gps" default="false" doc="run Cosmic GPS (needs a sky camera)"/>
   <arg name="visual_odometry" default="true"/>
@@ -38,6 +39,7 @@
     <arg name="camera_height" value="$(arg camera_height)"/>
     <arg name="camera_rate" value="$(arg camera_rate)"/>
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
+    <arg name="physics" value="$(arg physics)"/>
     <arg name="description" value="false"/>
   </include>
 

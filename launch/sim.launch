@@ -16,6 +16,7 @@
   <arg name="publish_points" default="false" doc="also publish depth/points"/>
   <arg name="renderer" default="egl" doc="egl | tiny"/>
   <arg name="physics_rate" default="120.0" doc="Hz of the physics step"/>
+  <arg name="physics" default="bullet" doc="bullet (PyBullet) | ode (Open Dynamics Engine with Gazebo-style wheel contact, config/physics_ode.yaml)"/>
   <arg name="real_time_factor" default="1.0" doc="target sim/wall speed; 0 = as fast as possible"/>
   <arg name="publish_odom_tf" default="false" doc="odom->base_link tf from wheel odometry (off when the EKF runs)"/>
   <arg name="gui" default="false" doc="PyBullet GUI window (needs a display)"/>
@@ -37,6 +38,7 @@
       <param name="publish_points" value="$(arg publish_points)"/>
       <param name="renderer" value="$(arg renderer)"/>
       <param name="physics_rate" value="$(arg physics_rate)"/>
+      <param name="physics" value="$(arg physics)"/>
       <param name="real_time_factor" value="$(arg real_time_factor)"/>
       <param name="publish_odom_tf" value="$(arg publish_odom_tf)"/>
       <param name="gui" value="$(arg gui)"/>
