@@ -1,6 +1,7 @@
 # The two commands a newcomer needs: `make demo` and `make test`. Both set everything up first.
 SHELL := /bin/bash
 NAME ?=
+ARGS ?=
 
 .PHONY: setup demo test bench lint clean
 
@@ -8,7 +9,7 @@ setup:
 	@bash scripts/setup.sh
 
 demo: setup
-	@bash scripts/demo.sh
+	@bash scripts/demo.sh $(ARGS)
 
 test: setup
 	@bash scripts/run_tests.sh
