@@ -41,3 +41,18 @@ base_frame: base_link       # child frame of wheel_odom and ground_truth/odom
 camera_frame: depth_camera_optical_frame   # frame_id of images, camera_info and points
 imu_frame: imu_link         # frame_id of imu
 world_frame: world          # frame_id of ground_truth/odom
+# --- zenith sky camera for Cosmic GPS (ezrassor_sim_bullet/sky_camera.py): stars of the rover's true place and time
+sky_camera_rate: 0.0        # Hz of sky_camera/image_raw (mono16) + sky_camera/camera_info (0 = off; e.g. 0.2)
+sky_body: moon              # moon | earth: the sky of which body the world sits on
+map_origin_latitude_deg: 0.0    # latitude of the world (= map) origin; x east, y north on a tangent plane
+map_origin_longitude_deg: 0.0   # longitude of that origin (east positive)
+sim_epoch_utc: "2026-12-12T00:00:00Z"   # UTC (ISO 8601) of sim time 0 (give cosmic_gps the same sim_epoch_utc)
+sky_camera_width: 640       # px
+sky_camera_height: 480      # px
+sky_camera_fov_deg: 20.0    # deg horizontal field of view (pinhole, no distortion)
+sky_camera_psf_sigma_px: 1.2  # star PSF Gaussian sigma in px
+sky_camera_noise: true      # shot + read noise (false: noiseless image)
+sky_camera_background_e: 50.0  # sky background electrons per pixel
+sky_camera_read_noise_e: 5.0   # read noise electrons rms
+sky_camera_hot_pixels: 0    # number of random hot pixels per image
+sky_camera_frame: sky_camera_optical_frame   # frame_id: fixed at base_link, optical x = base +y, y = -x, z = +z (up)

@@ -9,6 +9,8 @@ Publishes (relative names, so they land in the robot namespace of the launch fil
   wheel_odom                  nav_msgs/Odometry odom -> base_link from wheel encoders (drifts with slip)
   ground_truth/odom           nav_msgs/Odometry world -> base_link (truth, world frame of the sim)
   joint_states                sensor_msgs/JointState (wheels = encoders, arms, drums)
+  sky_camera/image_raw        sensor_msgs/Image mono16 zenith star image (only if sky_camera_rate > 0; Cosmic GPS)
+  sky_camera/camera_info      its intrinsics (optical x = base +y, y = base -x, z = base +z: looking up)
   tf odom -> base_link        from wheel odometry, only if publish_odom_tf (off: the EKF owns it)
 Subscribes: cmd_vel (geometry_msgs/Twist; watchdog cmd_timeout), front_arm_instructions, back_arm_instructions,
   front_drum_instructions, back_drum_instructions (std_msgs/Float32, +1 up/dig, -1 down/dump, 0 stop).
@@ -73,7 +75,7 @@ class SimBridge:
             self.sim.set_pose(sx, sy, syaw)
         self.rates = {k: float(gp(f"~{k}_rate", d)) for k, d in
                       (("camera", 10.0), ("imu", 50.0), ("odom", 50.0), ("ground_truth", 50.0),
-                       ("joint_state", 50.0))}
+                       ("joint_state", 50.0), ("sky_camera", 0.0))}
         self.rtf_target = float(gp("~real_time_factor", 1.0))
         self.clock_rate = float(gp("~clock_rate", 60.0))
         self.publish_points = bool(gp("~publish_points", False))
@@ -99,6 +101,9 @@ class SimBridge:
             self.pub["points"] = rospy.Publisher("depth/points", PointCloud2, queue_size=2)
             K = self.sim.K
             self._rays = sensors.pixel_rays(self.sim.cfg.camera_width, self.sim.cfg.camera_height, K)
+        self._sky = None
+        if self.rates["sky_camera"] > 0:
+            self._init_sky_camera(seed)
         self.tf_pub = None
         if self.publish_odom_tf:
             import tf2_ros
@@ -189,12 +194,67 @@ class SimBridge:
         j = self.sim.joint_states()
         self.pub["joints"].publish(rc.make_joint_state(j.names, j.positions, j.velocities, j.efforts, stamp))
 
+    # ----- sky camera (Cosmic GPS): rendered on a worker thread, off the physics loop ----------------------------
+    def _init_sky_camera(self, seed):
+        from ezrassor_sim_bullet.sky_camera import SkyCamera
+        gp = rospy.get_param
+        self._sky = SkyCamera(
+            body=gp("~sky_body", "moon"), origin_lat_deg=float(gp("~map_origin_latitude_deg", 0.0)),
+            origin_lon_deg=float(gp("~map_origin_longitude_deg", 0.0)),
+            epoch_utc=gp("~sim_epoch_utc", "2026-12-12T00:00:00Z"), width=int(gp("~sky_camera_width", 640)),
+            height=int(gp("~sky_camera_height", 480)), fov_deg=float(gp("~sky_camera_fov_deg", 20.0)),
+            psf_sigma_px=float(gp("~sky_camera_psf_sigma_px", 1.2)), noise=bool(gp("~sky_camera_noise", True)),
+            background_e=float(gp("~sky_camera_background_e", 50.0)),
+            read_noise_e=float(gp("~sky_camera_read_noise_e", 5.0)),
+            hot_pixels=int(gp("~sky_camera_hot_pixels", 0)), seed=seed)
+        self.frames["sky_camera"] = gp("~sky_camera_frame", "sky_camera_optical_frame")
+        self.pub["sky"] = rospy.Publisher("sky_camera/image_raw", Image, queue_size=1)
+        self.pub["sky_info"] = rospy.Publisher("sky_camera/camera_info", CameraInfo, queue_size=1)
+        self._sky_cond = threading.Condition()
+        self._sky_request = None
+        self._sky_stop = False
+        self._sky_thread = threading.Thread(target=self._sky_worker, name="sky_camera", daemon=True)
+        self._sky_thread.start()
+        rospy.loginfo("sim_bridge: sky camera %dx%d, %.1f deg, %.2f Hz, %s, map origin lat %.4f lon %.4f, "
+                      "sim time 0 = %s", self._sky.camera.width, self._sky.camera.height, self._sky.camera.fov_deg,
+                      self.rates["sky_camera"], self._sky.body, self._sky.origin[0], self._sky.origin[1],
+                      gp("~sim_epoch_utc", "2026-12-12T00:00:00Z"))
+
+    def publish_sky_camera(self, stamp):
+        """Main loop: capture the true pose at this stamp and hand it to the worker (a busy worker drops it)."""
+        g = self.sim.ground_truth()
+        with self._sky_cond:
+            if self._sky_request is None:
+                self._sky_request = (stamp, self.sim.time, np.array(g.position), np.array(g.quaternion))
+                self._sky_cond.notify()
+
+    def _sky_worker(self):
+        while True:
+            with self._sky_cond:
+                while self._sky_request is None and not self._sky_stop:
+                    self._sky_cond.wait(0.5)
+                if self._sky_stop:
+                    return
+                stamp, t, pos, quat = self._sky_request
+            try:
+                img, K, _ = self._sky.render(t, pos, quat)
+                frame = self.frames["sky_camera"]
+                self.pub["sky"].publish(rc.numpy_to_image(img, "mono16", stamp, frame))
+                self.pub["sky_info"].publish(rc.make_camera_info(K, img.shape[1], img.shape[0], stamp, frame))
+            except Exception as exc:   # a failed render must not stop the world
+                if not rospy.is_shutdown():
+                    rospy.logerr_throttle(5.0, f"sim_bridge: sky camera failed: {exc}")
+            finally:
+                with self._sky_cond:
+                    self._sky_request = None
+
     # ----- main loop ----------------------------------------------------------------------------------------
     def spin(self):
         sim = self.sim
         jobs = [(k, fn) for k, fn in (("camera", self.publish_camera), ("imu", self.publish_imu),
                                        ("odom", self.publish_odom), ("ground_truth", self.publish_ground_truth),
-                                       ("joint_state", self.publish_joints)) if self.rates[k] > 0]
+                                       ("joint_state", self.publish_joints),
+                                       ("sky_camera", self.publish_sky_camera)) if self.rates[k] > 0]
         next_t = {k: sim.time for k, _ in jobs}
         wall0, sim0 = time.monotonic(), sim.time
         report_wall, report_sim = wall0, sim0
@@ -235,6 +295,11 @@ class SimBridge:
                 report_wall, report_sim = now, sim.time
 
     def close(self):
+        if self._sky is not None:
+            with self._sky_cond:
+                self._sky_stop = True
+                self._sky_cond.notify()
+            self._sky_thread.join(timeout=2.0)
         self.sim.close()
 
 

@@ -1,7 +1,7 @@
 <launch>
   <!-- PyBullet simulation of the Mini-RASSOR (stands in for the original Gazebo set-up), headless, sim time.
        Topics in the robot namespace (ns): color/image_raw, color/camera_info, depth/image_raw, depth/camera_info,
-       depth/points (publish_points), imu, wheel_odom, ground_truth/odom, joint_states; /clock; subscribes
+       depth/points (publish_points), sky_camera/image_raw + camera_info (sky_camera_rate), imu, wheel_odom, ground_truth/odom, joint_states; /clock; subscribes
        cmd_vel and {front,back}_{arm,drum}_instructions. Parameters: config/sim.yaml. -->
   <arg name="ns" default="ezrassor" doc="robot namespace"/>
   <arg name="world" default="moon" doc="flat | box_hole | slope | course50 | moon | dem"/>
@@ -20,6 +20,11 @@
   <arg name="real_time_factor" default="1.0" doc="target sim/wall speed; 0 = as fast as possible"/>
   <arg name="publish_odom_tf" default="false" doc="odom->base_link tf from wheel odometry (off when the EKF runs)"/>
   <arg name="gui" default="false" doc="PyBullet GUI window (needs a display)"/>
+  <arg name="sky_camera_rate" default="0.0" doc="Hz of the zenith star camera sky_camera/image_raw for Cosmic GPS (0 = off)"/>
+  <arg name="sky_body" default="moon" doc="moon | earth: whose sky the sky camera sees"/>
+  <arg name="map_origin_latitude_deg" default="0.0" doc="latitude of the world/map origin (sky camera)"/>
+  <arg name="map_origin_longitude_deg" default="0.0" doc="longitude of the world/map origin (sky camera)"/>
+  <arg name="sim_epoch_utc" default="2026-12-12T00:00:00Z" doc="UTC of sim time 0 (sky camera)"/>
   <arg name="description" default="true" doc="also start robot_state_publisher (launch/description.launch)"/>
   <param name="/use_sim_time" value="true"/>
   <group ns="$(arg ns)">
@@ -42,6 +47,11 @@
       <param name="real_time_factor" value="$(arg real_time_factor)"/>
       <param name="publish_odom_tf" value="$(arg publish_odom_tf)"/>
       <param name="gui" value="$(arg gui)"/>
+      <param name="sky_camera_rate" value="$(arg sky_camera_rate)"/>
+      <param name="sky_body" value="$(arg sky_body)"/>
+      <param name="map_origin_latitude_deg" value="$(arg map_origin_latitude_deg)"/>
+      <param name="map_origin_longitude_deg" value="$(arg map_origin_longitude_deg)"/>
+      <param name="sim_epoch_utc" value="$(arg sim_epoch_utc)"/>
     </node>
   </group>
 </launch>
