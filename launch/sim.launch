@@ -1,8 +1,9 @@
 <launch>
   <!-- PyBullet simulation of the Mini-RASSOR (stands in for the original Gazebo set-up), headless, sim time.
        Topics in the robot namespace (ns): color/image_raw, color/camera_info, depth/image_raw, depth/camera_info,
-       depth/points (publish_points), sky_camera/image_raw + camera_info (sky_camera_rate), imu, wheel_odom, ground_truth/odom, joint_states; /clock; subscribes
-       cmd_vel and {front,back}_{arm,drum}_instructions. Parameters: config/sim.yaml. -->
+       depth/points (publish_points), sky_camera/image_raw + sky_camera/camera_info (sky_camera_rate > 0), imu,
+       wheel_odom, ground_truth/odom, joint_states; /clock; subscribes cmd_vel and {front,back}_{arm,drum}_instructions.
+       Parameters: config/sim.yaml. -->
   <arg name="ns" default="ezrassor" doc="robot namespace"/>
   <arg name="world" default="moon" doc="flat | box_hole | slope | course50 | moon | dem"/>
   <arg name="seed" default="0" doc="world and noise seed"/>
