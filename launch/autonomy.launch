@@ -28,6 +28,11 @@
   <arg name="world" default="" doc="simulator world name, used by Park Ranger when dem is empty"/>
   <arg name="seed" default="0"/>
   <arg name="cosmic_gps" default="false" doc="run Cosmic GPS on sky_camera/image_raw"/>
+  <arg name="body" default="moon" doc="moon | earth: body for Cosmic GPS and the lat/lon -> map conversion"/>
+  <arg name="map_origin_latitude_deg" default="0.0" doc="latitude of the map origin (Cosmic GPS fixes -> map x/y)"/>
+  <arg name="map_origin_longitude_deg" default="0.0" doc="longitude of the map origin"/>
+  <arg name="sim_epoch_utc" default="" doc="UTC (ISO 8601) of stamp 0 when stamps are sim time; empty = stamps are UTC"/>
+  <arg name="imu_topic" default="imu" doc="Imu whose orientation gives Cosmic GPS the local vertical"/>
   <arg name="control" default="autonomy" doc="autonomy | gamepad | keyboard | dual (gamepad + autonomy)"/>
   <arg name="joystick_dev" default="/dev/input/js0"/>
   <arg name="navigation" default="true" doc="run the WedgeBug navigator"/>
@@ -64,6 +69,9 @@
       <rosparam subst_value="true">initial_map_to_odom: [$(arg spawn_x), $(arg spawn_y), $(arg spawn_yaw)]</rosparam>
       <param name="use_park_ranger" value="$(arg park_ranger)"/>
       <param name="use_cosmic_gps" value="$(arg cosmic_gps)"/>
+      <param name="body" value="$(arg body)"/>
+      <param name="map_origin_latitude_deg" value="$(arg map_origin_latitude_deg)"/>
+      <param name="map_origin_longitude_deg" value="$(arg map_origin_longitude_deg)"/>
     </node>
 
     <node if="$(arg park_ranger)" pkg="ezrassor_autonomy" type="park_ranger" name="park_ranger" respawn="true">
@@ -75,6 +83,9 @@
 
     <node if="$(arg cosmic_gps)" pkg="ezrassor_autonomy" type="cosmic_gps" name="cosmic_gps" respawn="true">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/cosmic_gps.yaml"/>
+      <param name="body" value="$(arg body)"/>
+      <param name="sim_epoch_utc" value="$(arg sim_epoch_utc)"/>
+      <param name="imu_topic" value="$(arg imu_topic)"/>
     </node>
 
     <node if="$(arg navigation)" pkg="ezrassor_autonomy" type="navigation" name="navigation" respawn="true">

@@ -19,7 +19,14 @@
   <arg name="real_time_factor" default="1.0" doc="sim/wall speed target of the simulator (0 = as fast as possible)"/>
   <arg name="physics" default="bullet" doc="bullet | ode"/>
   <arg name="park_ranger" default="false" doc="run Park Ranger"/>
-  <arg name="cosmic_gps" default="false" doc="run Cosmic GPS (needs a sky camera)"/>
+  <arg name="cosmic_gps" default="false" doc="run Cosmic GPS on the simulator's zenith sky camera"/>
+  <!-- Where and when the simulated world is (the one place these defaults live): the sky camera renders the stars of
+       this place and time, Cosmic GPS and global_localization get the same body, epoch and map origin. -->
+  <arg name="body" default="moon" doc="moon | earth"/>
+  <arg name="map_origin_latitude_deg" default="0.674" doc="latitude of the map (= sim world) origin"/>
+  <arg name="map_origin_longitude_deg" default="23.473" doc="longitude of the map origin (east positive)"/>
+  <arg name="sim_epoch_utc" default="2026-12-12T00:00:00Z" doc="UTC of sim time 0"/>
+  <arg name="sky_camera_rate" default="0.2" doc="Hz of the sky camera when cosmic_gps:=true (off otherwise)"/>
   <arg name="visual_odometry" default="true"/>
   <arg name="navigation" default="true" doc="run the WedgeBug navigator"/>
   <arg name="control" default="autonomy" doc="autonomy | gamepad | dual"/>
@@ -41,6 +48,12 @@
     <arg name="real_time_factor" value="$(arg real_time_factor)"/>
     <arg name="physics" value="$(arg physics)"/>
     <arg name="description" value="false"/>
+    <arg name="sky_camera_rate" value="$(arg sky_camera_rate)" if="$(arg cosmic_gps)"/>
+    <arg name="sky_camera_rate" value="0.0" unless="$(arg cosmic_gps)"/>
+    <arg name="sky_body" value="$(arg body)"/>
+    <arg name="map_origin_latitude_deg" value="$(arg map_origin_latitude_deg)"/>
+    <arg name="map_origin_longitude_deg" value="$(arg map_origin_longitude_deg)"/>
+    <arg name="sim_epoch_utc" value="$(arg sim_epoch_utc)"/>
   </include>
 
   <!-- Wheel odometry's error under slip is a bias (6-7 % on course50), not white noise: report it as sigma 0.2 m/s so
@@ -58,6 +71,11 @@
     <arg name="dem" value="$(arg dem)"/>
     <arg name="park_ranger" value="$(arg park_ranger)"/>
     <arg name="cosmic_gps" value="$(arg cosmic_gps)"/>
+    <arg name="body" value="$(arg body)"/>
+    <arg name="map_origin_latitude_deg" value="$(arg map_origin_latitude_deg)"/>
+    <arg name="map_origin_longitude_deg" value="$(arg map_origin_longitude_deg)"/>
+    <arg name="sim_epoch_utc" value="$(arg sim_epoch_utc)"/>
+    <arg name="imu_topic" value="imu"/>
     <arg name="visual_odometry" value="$(arg visual_odometry)"/>
     <arg name="navigation" value="$(arg navigation)"/>
     <arg name="control" value="$(arg control)"/>
