@@ -22,7 +22,8 @@ from ezrassor_autonomy.odometry import visual_odometry as V  # noqa: E402
 BASELINE_START_M = 0.2
 BASELINE_GROWTH_PCT = 1.0
 BACKENDS = ("features", "cv_rgbd")
-LABELS = {"raw_wheel": "wheel odometry (raw)", "wheel": "EKF: wheel", "vo": "EKF: VO only",
+LABELS = {"raw_wheel": "wheel odometry (raw)", "raw_vo": "VO pose (raw, ours)", "raw_vo_cv": "VO pose (raw, cv2)",
+          "wheel": "EKF: wheel", "vo": "EKF: VO only",
           "imu_wheel": "EKF: IMU + wheel", "fused": "EKF: wheel + IMU + VO (ours)",
           "fused_cv": "EKF: wheel + IMU + VO (cv2.Odometry)"}
 
@@ -105,7 +106,8 @@ def main():
                 pickle.dump(log, fh)          # for offline replays (tuning without re-driving the course)
         print(f"seed {seed}: {log['truth'][-1, 7]:.1f} m in {log['truth'][-1, 0]:.0f} s sim, "
               f"recorded in {time.time() - t0:.0f} s wall")
-        runs = {"raw_wheel": C.raw_wheel_curve(log)}
+        runs = {"raw_wheel": C.raw_wheel_curve(log), "raw_vo": C.raw_vo_curve(log, "features"),
+                "raw_vo_cv": C.raw_vo_curve(log, "cv_rgbd")}
         for combo in C.COMBOS:
             t1 = time.perf_counter()
             est, f = C.replay(log, combo, backend="features")
@@ -181,7 +183,8 @@ def plot(curves, path):
     import matplotlib.pyplot as plt
     os.makedirs(os.path.dirname(path), exist_ok=True)
     fig, axes = plt.subplots(1, 2, figsize=(13, 5))
-    colours = {"raw_wheel": "0.6", "wheel": "tab:orange", "vo": "tab:green", "imu_wheel": "tab:red",
+    colours = {"raw_wheel": "0.6", "raw_vo": "tab:olive", "raw_vo_cv": "tab:pink",
+               "wheel": "tab:orange", "vo": "tab:green", "imu_wheel": "tab:red",
                "fused": "tab:blue", "fused_cv": "tab:purple"}
     dmax = max(float(d[-1]) for runs in curves.values() for d, _ in runs)
     xs = np.linspace(0, dmax, 50)

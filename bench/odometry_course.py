@@ -201,6 +201,17 @@ def raw_wheel_curve(log):
     return t[idx], dist[idx], np.linalg.norm(log["wheel"][:, 3:5] - xy[idx], axis=1)
 
 
+def raw_vo_curve(log, backend):
+    """The VO node's own pose (its T_odom_base chain, no EKF) vs truth, at the frame times."""
+    xy, dist = truth_in_odom(log)
+    t = log["truth"][:, 0]
+    rs = log["vo"][backend]
+    stamps = np.array([r.stamp for r in rs])
+    idx = np.clip(np.searchsorted(t, stamps - 1e-9), 0, len(t) - 1)
+    est = np.array([r.T_odom_base[:2, 3] for r in rs])
+    return t[idx], dist[idx], np.linalg.norm(est - xy[idx], axis=1)
+
+
 def summarise(log, t, dist, err):
     """Error at start (largest while standing still before moving), growth per metre travelled
     ((final - start) / distance), final and max error."""

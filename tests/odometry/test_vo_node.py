@@ -1,4 +1,4 @@
-"""visual_odometry node in a rostest: synthetic RGB-D frames with known motion -> visual_odom/odom; failure on low texture."""
+"""visual_odometry node in a rostest: synthetic RGB-D frames with known motion; failure on low texture."""
 import pytest
 
 from rosutil import run_rostest
