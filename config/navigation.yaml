@@ -37,6 +37,10 @@ seen_cell: 0.2                  # m, cell of the seen-free grid (the outline may
 unknown_grace_time: 4.0         # s, after backing up as far as possible, unseen space may be swept for this long
 start_free_radius: 1.5          # m, disc round the rover assumed free when a goal starts (it has room to turn where it stands)
 blind_steer_rate: 0.05          # rad/s, below this a forward arc counts as straight: only its rear swing must be in seen space
+scan_min_range: 0.45            # m, scan returns nearer than this to the camera are ignored (image-edge artefacts; nearer
+                                #   obstacles were seen on the approach and are in the memory)
+freeze_timeout: 20.0            # s, zero commands for this long (no way to turn or roll) -> back up and re-plan
+scan_neighbour_support: 1       # 1: a return needs a neighbouring beam within 0.3 m of range to count (single-beam noise), 0: off
 
 # --- arrival, wedges, boundary following
 arrival_tolerance: 0.5          # m, Euclidean distance to the goal that counts as arrived

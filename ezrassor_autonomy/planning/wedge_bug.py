@@ -106,6 +106,9 @@ class NavParams:
     unknown_grace_time: float = 4.0
     start_free_radius: float = 1.5
     blind_steer_rate: float = 0.05
+    scan_min_range: float = 0.45
+    scan_neighbour_support: float = 1.0
+    freeze_timeout: float = 20.0
 
     @classmethod
     def from_dict(cls, d):
@@ -204,6 +207,7 @@ class WedgeBug:
         self._maneuver = None
         self._hits = []                     # (x, y, side) of earlier boundary-following hit points
         self._anchor = None                 # (x, y) progress anchor
+        self._frozen_since = None           # time since when the commands have been zero
         self._drive_time = 0.0
         self.t_start = None
         self._first_update = True
@@ -261,7 +265,14 @@ class WedgeBug:
         wx, wy, wyaw = x + c * sx - s * sy, y + s * sx + c * sy, yaw + syaw
         r = np.asarray(scan.ranges, dtype=float)
         a = np.asarray(scan.angles, dtype=float)
-        ok = np.isfinite(r) & (r >= scan.range_min) & (r < scan.range_max)
+        ok = np.isfinite(r) & (r >= max(scan.range_min, self.p.scan_min_range)) & (r < scan.range_max)
+        if self.p.scan_neighbour_support and len(r) > 2:
+            # an obstacle seen by one beam alone (no neighbour within 0.3 m of range) is treated as noise
+            rr = np.where(ok, r, np.nan)
+            with np.errstate(invalid="ignore"):
+                left = np.abs(np.concatenate([[np.nan], rr[:-1]]) - rr) < 0.3
+                right = np.abs(np.concatenate([rr[1:], [np.nan]]) - rr) < 0.3
+            ok &= left | right
         ang = wyaw + a[ok]
         pts = np.stack([wx + r[ok] * np.cos(ang), wy + r[ok] * np.sin(ang)], axis=1)
         return pts, (wx, wy, wyaw)
@@ -329,6 +340,10 @@ class WedgeBug:
     # ------------------------------------------------------------------ helpers
     def _cmd(self, v, w, state, msg="", heading=float("nan")):
         self.state = state
+        if abs(v) > 1e-3 or abs(w) > 1e-3 or state in TERMINAL_STATES:
+            self._frozen_since = None
+        elif self._frozen_since is None:
+            self._frozen_since = self._t
         if msg:
             self.message = msg
         return Command(float(v), float(w), state, float(heading), self._d, self._bearing, self.message)
@@ -486,6 +501,8 @@ class WedgeBug:
                 self._v = 0.0
                 return self._cmd(0.0, w, TURNING, msg or "turning to the chosen direction", theta)
             return None
+        if v_target == 0.0 and w == 0.0:
+            return None           # neither rolling nor turning is possible: let the caller back up
         self._v = v
         return self._cmd(v, w, state, msg, theta)
 
@@ -570,6 +587,12 @@ class WedgeBug:
                 self._anchor = None
                 self._drive_time = 0.0
 
+        # freeze watchdog: holding still (not by choice at a wedge) for freeze_timeout -> back up with grace
+        if self.mode not in (_MANEUVER,) and self._frozen_since is not None and \
+                self._t - self._frozen_since > p.freeze_timeout:
+            self._frozen_since = None
+            self._start_maneuver("clear", pose, RECOVERING, f"no motion for {p.freeze_timeout:.0f} s: backing up",
+                                 p.recovery_distance)
         if self.mode == _MANEUVER:
             cmd = self._step_maneuver(pose)
             if cmd is not None:

@@ -15,7 +15,7 @@ from ezrassor_autonomy.planning.wedge_bug import TERMINAL_STATES, Scan, WedgeBug
 
 
 def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320, 240), on_step=None,
-               sim_config=None):
+               sim_config=None, detector=None):
     from ezrassor_sim_bullet.world import SimConfig, Simulation
     cfg = SimConfig(renderer="egl", camera_width=camera[0], camera_height=camera[1], **(sim_config or {}))
     sim = Simulation(spec, cfg)
@@ -35,7 +35,8 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             R_world_base = frame.T_world_optical[:3, :3] @ frame.T_base_optical[:3, :3].T
             T_level, cam_h, normal, _ = level_pose(R_world_base, frame.T_base_optical)
             if det is None:
-                det = ObstacleDetector(frame.K, frame.depth.shape[1], frame.depth.shape[0], ObstacleConfig())
+                det = ObstacleDetector(frame.K, frame.depth.shape[1], frame.depth.shape[0],
+                                       ObstacleConfig.from_dict(detector or {}))
                 angles = det.layout.angles()
                 mount = (float(frame.T_base_optical[0, 3]), float(frame.T_base_optical[1, 3]), 0.0)
             r = det.process(frame.depth, T_level, cam_h, normal)
