@@ -33,6 +33,7 @@ TWO_D_ZEROED = (Z, ROLL, PITCH, VZ, VROLL, VPITCH, AZ)
 DEFAULT_PROCESS_NOISE = np.array([0.05, 0.05, 0.06, 0.03, 0.03, 0.06, 0.025, 0.025, 0.04,
                                   0.01, 0.01, 0.02, 0.01, 0.01, 0.015])
 MIN_VARIANCE = 1e-9          # robot_localization floors zero variances to this
+MAX_VARIANCE = 1e12          # a larger variance is rejected: it carries no information and overflows P (issue 8)
 MOON_G = 1.62
 
 
@@ -353,7 +354,7 @@ class Ekf:
 
     def predict_to(self, t):
         """Predict-only cycle (robot_localization does this when no measurement came within sensor_timeout)."""
-        if self.t is None:
+        if self.t is None or not math.isfinite(t):      # issue 8: predict_to(inf) turned the state into NaN
             return
         if t > self.t:
             self.predict(t - self.t)
@@ -382,6 +383,9 @@ class Ekf:
         d = np.diag(R).copy()
         if np.any(d < 0):
             res.groups[group] = "rejected: negative variance"
+            return
+        if np.any(d > MAX_VARIANCE):
+            res.groups[group] = f"rejected: variance above {MAX_VARIANCE:g}"
             return
         if np.any(d < MIN_VARIANCE):
             res.warnings.append(f"{warn_prefix}: zero variance on {[STATE_NAMES[i] for i in idx[d < MIN_VARIANCE]]}"
