@@ -355,7 +355,10 @@ class VisualOdometry:
         self.failures = 0
 
     def _prepare(self, rgb, depth, K):
-        gray = _to_gray(np.asarray(rgb))
+        rgb = np.asarray(rgb)
+        if rgb.ndim not in (2, 3) or rgb.size == 0:          # issue 8: cv2 raised cv2.error on these
+            raise ValueError(f"colour image must be a non-empty HxW or HxWxC array, got shape {rgb.shape}")
+        gray = _to_gray(rgb)
         depth = np.asarray(depth, dtype=np.float32)
         if gray.shape[:2] != depth.shape[:2]:
             raise ValueError(f"colour {gray.shape[:2]} and depth {depth.shape[:2]} sizes differ")
@@ -382,6 +385,8 @@ class VisualOdometry:
         """One RGB-D frame (rgb (H,W,3) uint8 or grey, depth (H,W) metres with NaN = none, K 3x3)."""
         self.frames += 1
         stamp = float(stamp)
+        if not math.isfinite(stamp):          # issue 8: a NaN stamp gave ok=True with a NaN twist
+            return VoResult(False, f"stamp {stamp} is not finite: frame skipped", stamp, self.T_odom_base.copy())
         if self.prev_stamp is not None and stamp <= self.prev_stamp:
             return VoResult(False, f"stamp {stamp:.3f} not after previous {self.prev_stamp:.3f}: frame skipped",
                             stamp, self.T_odom_base.copy())
