@@ -85,6 +85,8 @@ def numpy_to_image(arr, encoding, stamp=None, frame_id=""):
 def camera_info_to_K(msg):
     """CameraInfo -> (K 3x3, width, height). Raises on an uncalibrated (all-zero) K."""
     K = np.array(msg.K, dtype=float).reshape(3, 3)
+    if not np.all(np.isfinite(K)):           # issue 8: a NaN K passed the focal-length test
+        raise ConversionError("camera_info K contains NaN or inf")
     if K[0, 0] <= 0 or K[1, 1] <= 0:
         raise ConversionError("camera_info has no focal length (uncalibrated K)")
     return K, int(msg.width), int(msg.height)
@@ -125,6 +127,9 @@ def pointcloud2_to_xyz(msg, keep_organised=False):
     missing = [n for n in ("x", "y", "z") if n not in fields]
     if missing:
         raise ConversionError(f"point cloud has no field(s) {missing}")
+    bad_types = [c for c in "xyz" if fields[c].datatype not in _PF_DTYPES]
+    if bad_types:                            # issue 8: an unknown datatype raised KeyError
+        raise ConversionError(f"point cloud field(s) {bad_types} have an unknown PointField datatype")
     n = msg.width * msg.height
     if n == 0:
         return np.zeros((0, 3), np.float32)
