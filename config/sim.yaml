@@ -24,7 +24,9 @@ points_stride: 2            # keep every n-th pixel in rows and columns for dept
 imu_rate: 50.0              # Hz of imu (original GazeboRosImu: 50 Hz)
 imu_noise_std: 0.05         # gaussian noise on angular velocity (rad/s) and linear acceleration (m/s^2), as original
 odom_rate: 50.0             # Hz of wheel_odom (diff_drive_controller-style, from wheel encoders)
-wheel_odom_covariance: 0.001  # pose/twist x,y variance in wheel_odom (yaw 10x; z, roll, pitch 1e6)
+wheel_odom_covariance: 0.04  # pose/twist x,y variance in wheel_odom (yaw 10x; z, roll, pitch 1e6). Slip makes wheel
+                            # odometry over-read 2-20 % (a bias, not noise): sigma 0.2 m/s lets the EKF lean on VO
+                            # (the original's 0.001 made the fused estimate follow the wheels: 2.5 m off after 49 m)
 ground_truth_rate: 50.0     # Hz of ground_truth/odom (world -> base_link)
 joint_state_rate: 50.0      # Hz of joint_states (original joint_state_controller: 50 Hz)
 publish_odom_tf: false      # publish odom -> base_link from wheel odometry (off when the EKF owns that tf)

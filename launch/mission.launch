@@ -56,11 +56,6 @@
     <arg name="sim_epoch_utc" value="$(arg sim_epoch_utc)"/>
   </include>
 
-  <!-- Wheel odometry's error under slip is a bias (6-7 % on course50), not white noise: report it as sigma 0.2 m/s so
-       the EKF leans on visual odometry for speed (measured on course50 seed 0: with the original's 0.001 variance the
-       fused estimate followed the wheels and was 2.5 m off after 49 m). -->
-  <param name="$(arg ns)/sim_bridge/wheel_odom_covariance" value="0.04"/>
-
   <include file="$(find ezrassor_autonomy)/launch/autonomy.launch">
     <arg name="ns" value="$(arg ns)"/>
     <arg name="spawn_x" value="$(arg spawn_x)"/>
