@@ -15,6 +15,9 @@ from sensor_msgs.msg import CameraInfo, Image
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.localization.global_fusion import BODY_RADIUS_M, latlon_to_local
 
+SETTLE_S = 3.0   # sim s
+N_FIXES = 3      # every one of the first N settled fixes must be within 50 m
+
 
 class SkyCameraCosmicGps(unittest.TestCase):
     def test_fix_matches_ground_truth(self):
@@ -37,11 +40,13 @@ class SkyCameraCosmicGps(unittest.TestCase):
         rospy.Subscriber("sky_camera/camera_info", CameraInfo, put("info"), queue_size=1)
         rospy.Subscriber("cosmic_gps/fix", CosmicGpsFix, on_fix, queue_size=5)
         w0 = time.monotonic()
-        valid = None
+        settled = []
         while not rospy.is_shutdown() and time.monotonic() - w0 < 90.0:
             with lock:
-                valid = next((f for f in got["fix"] if f[0].valid and f[1] is not None), None)
-            if valid is not None:
+                # fixes after the spawn has settled (the wheels drop onto the terrain at t = 0)
+                settled = [f for f in got["fix"] if f[0].valid and f[1] is not None
+                           and f[0].header.stamp.to_sec() >= SETTLE_S]
+            if len(settled) >= N_FIXES:
                 break
             time.sleep(0.1)
         with lock:
@@ -54,19 +59,21 @@ class SkyCameraCosmicGps(unittest.TestCase):
         self.assertEqual((w, h), (640, 480))
         self.assertAlmostEqual(math.degrees(2 * math.atan(320.0 / K[0, 0])), 20.0, places=6)
         self.assertEqual(info.header.frame_id, img.header.frame_id)
-        self.assertIsNotNone(valid, f"no valid cosmic_gps/fix in 90 s: {[f[0].message for f in fixes][-3:]}")
-        fix, gt = valid
-        self.assertEqual(fix.body, "moon")
-        truth = rc.odometry_to_numpy(gt)["position"]
-        east, north = latlon_to_local(fix.latitude_deg, fix.longitude_deg, lat0, lon0, BODY_RADIUS_M["moon"])
-        err = math.hypot(east - truth[0], north - truth[1])
-        rospy.loginfo(f"sky_camera_rostest: fix ({east:.1f}, {north:.1f}) m vs truth ({truth[0]:.1f}, "
-                      f"{truth[1]:.1f}) m: {err:.1f} m off, {fix.matched_stars} stars, tilt {fix.tilt_deg:.3f} deg")
-        print(f"SKY_CAMERA_FIX_ERROR_M {err:.2f} matched {fix.matched_stars}")
-        self.assertLess(err, 50.0, f"fix {err:.1f} m from ground truth")
-        self.assertGreater(math.hypot(truth[0], truth[1]), 15.0)    # the rover really is away from the origin
-        self.assertGreaterEqual(fix.matched_stars, 5)
-        self.assertTrue(np.all(np.isfinite(fix.position_covariance)))
+        self.assertTrue(settled, f"no valid cosmic_gps/fix in 90 s: {[f[0].message for f in fixes][-3:]}")
+        errs = []
+        for fix, gt in settled[:N_FIXES]:
+            self.assertEqual(fix.body, "moon")
+            self.assertGreaterEqual(fix.matched_stars, 5)
+            self.assertTrue(np.all(np.isfinite(fix.position_covariance)))
+            truth = rc.odometry_to_numpy(gt)["position"]
+            self.assertGreater(math.hypot(truth[0], truth[1]), 15.0)    # the rover really is away from the origin
+            east, north = latlon_to_local(fix.latitude_deg, fix.longitude_deg, lat0, lon0, BODY_RADIUS_M["moon"])
+            err = math.hypot(east - truth[0], north - truth[1])
+            errs.append(err)
+            rospy.loginfo(f"sky_camera_rostest: fix ({east:.1f}, {north:.1f}) m vs truth ({truth[0]:.1f}, "
+                          f"{truth[1]:.1f}) m at t {fix.header.stamp.to_sec():.1f} s: {err:.1f} m off, "
+                          f"{fix.matched_stars} stars, tilt {fix.tilt_deg:.4f} deg")
+        self.assertLess(max(errs), 50.0, f"fixes {np.round(errs, 1)} m from ground truth")
 
 
 if __name__ == "__main__":
