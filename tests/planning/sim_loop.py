@@ -15,7 +15,9 @@ from ezrassor_autonomy.planning.wedge_bug import TERMINAL_STATES, Scan, WedgeBug
 
 
 def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320, 240), on_step=None,
-               sim_config=None, detector=None):
+               sim_config=None, detector=None, pose_source="truth"):
+    """pose_source: "truth" (ground truth) or "wheel_odometry" (the simulator's drifting wheel odometry; the goal
+    is then given to the planner in the odom frame)."""
     from ezrassor_sim_bullet.world import SimConfig, Simulation
     cfg = SimConfig(renderer="egl", camera_width=camera[0], camera_height=camera[1], **(sim_config or {}))
     sim = Simulation(spec, cfg)
@@ -28,7 +30,12 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
     path = []
     try:
         t0 = sim.time
-        planner.set_goal(goal, t=t0)
+        plan_goal = goal
+        if pose_source == "wheel_odometry":
+            ox, oy, oyaw = sim.odom_origin
+            dx, dy = goal[0] - ox, goal[1] - oy
+            plan_goal = (math.cos(oyaw) * dx + math.sin(oyaw) * dy, -math.sin(oyaw) * dx + math.cos(oyaw) * dy)
+        planner.set_goal(plan_goal, t=t0)
         cmd = None
         while sim.time - t0 < max_time:
             frame = sim.render_rgbd()
@@ -44,7 +51,12 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             gt = sim.ground_truth()
             x, y = float(gt.position[0]), float(gt.position[1])
             tilt = math.acos(max(-1.0, min(1.0, float(rotation_matrix(gt.quaternion)[2, 2]))))
-            cmd = planner.update(sim.time - t0, (x, y, gt.yaw), scan, tilt)
+            if pose_source == "wheel_odometry":
+                o = sim.read_wheel_odometry()
+                plan_pose = (o.x, o.y, o.yaw)
+            else:
+                plan_pose = (x, y, gt.yaw)
+            cmd = planner.update(sim.time - t0, plan_pose, scan, tilt)
             states.append(cmd.state)
             path.append((x, y))
             for h in holes:

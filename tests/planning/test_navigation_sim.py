@@ -26,6 +26,7 @@ def assert_reached(res, goal, tol=0.55):
     assert res["hole_margin"] > 0.0
 
 
+@pytest.mark.slow
 def test_box_hole_goal_beyond_the_box_and_the_hole():
     spec = make_world("box_hole", seed=0)
     goal = (7.0, 0.0)           # straight through the 0.85 m gap between the box and the pit: too narrow
