@@ -23,6 +23,13 @@ Behaviour (states are the NavigationStatus constants below):
 - give up with UNREACHABLE when the path driven exceeds give_up_path_factor x straight line + give_up_path_extra,
   TIMED_OUT after the goal timeout; REACHED within a Euclidean arrival tolerance.
 Bad input (no scan, NaN pose) holds the rover still with STOPPED_STALE and a message, never raises.
+
+Sweeping safety: the 74 deg wedge never sees beside the rover, so every turn in place or steering arc is checked
+against the rover's outline (footprint_* + turn_margin) swept over the next 1.2 s: it must cover no known obstacle
+point and only space seen free (a time-stamped grid of cells crossed by free beams or covered by the rover) within
+memory_time. Nearly straight driving only needs its rear swing in seen space. When neither rolling nor turning is
+possible the rover backs up; zero commands for freeze_timeout also trigger a back-up. Scan returns seen by one beam
+alone, or nearer than scan_min_range to the camera, are treated as noise.
 """
 import math
 from dataclasses import dataclass, fields
