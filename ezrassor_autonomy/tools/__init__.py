@@ -1,0 +1,1 @@
+"""Developer tools (fault injection for the reliability suite)."""
