@@ -1,10 +1,10 @@
 # Source me: the venv, the catkin devel space, and a loopback-only ROS network.
 _EZ_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 case $- in *u*) _EZ_NOUNSET=1; set +u ;; *) _EZ_NOUNSET= ;; esac   # ROS's setup scripts read unset variables
-if [ ! -f "$_EZ_ROOT/.catkin_ws/devel/setup.bash" ]; then
+if [ ! -f "$_EZ_ROOT/build/.catkin_ws/devel/setup.bash" ]; then
   echo "scripts/env.sh: no catkin workspace yet; run 'make setup' (bash scripts/setup.sh) first" >&2
 else
-  source "$_EZ_ROOT/.catkin_ws/devel/setup.bash"
+  source "$_EZ_ROOT/build/.catkin_ws/devel/setup.bash"
 fi
 export PATH="$_EZ_ROOT/.venv/bin:$PATH"
 export ROS_IP="${ROS_IP:-127.0.0.1}"

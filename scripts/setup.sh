@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
 # Idempotent set-up on a fresh Debian 12 machine: Debian ROS packages, a venv with pinned PyPI packages,
-# and a catkin workspace (.catkin_ws) that links this repo as its src package. A second run takes seconds.
+# and a catkin workspace (build/.catkin_ws) that links this repo as its src package. A second run takes seconds.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 VENV="$ROOT/.venv"
-WS="$ROOT/.catkin_ws"   # hidden on purpose: roslib's file search (rosrun, roslaunch pkg file) skips dot-dirs;
-                        # a visible workspace inside the repo makes it loop through the src link
+WS="$ROOT/build/.catkin_ws"   # src/ links back to this repo, so the workspace must be skipped by both of ROS's
+                              # file searches: roslib (roslaunch pkg file) prunes dot-dirs, rosrun skips build/
 
 log() { echo "[setup] $*"; }
 
