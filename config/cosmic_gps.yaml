@@ -8,6 +8,7 @@ fov_blind: false              # true: ignore the focal length and search 10-45 d
 imu_topic: imu/data           # sensor_msgs/Imu; its orientation (world z up) gives the local vertical
 use_imu: true                 # false: assume the camera looks exactly at the zenith
 imu_max_age_s: 1.0            # ignore IMU messages older than this relative to the image stamp
+imu_buffer_size: 200          # IMU messages kept; the one nearest the image stamp gives the vertical (50 Hz: 4 s)
 camera_rpy_in_base_deg: [0.0, 0.0, 0.0]  # sky camera optical frame relative to base_link (0,0,0 = looking up)
 sim_epoch_utc: ""             # UTC (ISO 8601) of stamp 0 when stamps are sim time; "" = stamps are UTC already
 min_period_s: 1.0             # solve at most once per this many seconds (star fixes are slow-changing)

@@ -3,6 +3,7 @@
 Thin rospy shell: messages are converted by ezrassor_autonomy.ros_convert, the work is solver.solve.
 Private parameters: config/cosmic_gps.yaml.
 """
+import collections
 import math
 import threading
 
@@ -54,7 +55,9 @@ class CosmicGpsNode:
         self.cfg = SolverConfig.from_dict(dict(p("solver", {})))
         self.lock = threading.Lock()
         self.cam_info = None
-        self.imu = None
+        # recent IMU messages: the vertical must be the one at the image's stamp (a rover pitching by 30-100 arcsec
+        # in the 0.1-0.2 s between the image and the newest IMU moves a lunar fix by 260-840 m, measured)
+        self.imu = collections.deque(maxlen=max(8, int(p("imu_buffer_size", 200))))
         self.last_solve = None
         self.fix_pub = rospy.Publisher(p("fix_topic", "cosmic_gps/fix"), CosmicGpsFix, queue_size=2)
         self.nav_pub = rospy.Publisher(p("navsat_topic", "cosmic_gps/navsat"), NavSatFix, queue_size=2)
@@ -77,7 +80,10 @@ class CosmicGpsNode:
     def _on_imu(self, msg):
         imu = ros_convert.imu_to_numpy(msg)
         with self.lock:
-            self.imu = (msg.header.stamp.to_sec(), imu)
+            stamp = msg.header.stamp.to_sec()
+            if self.imu and stamp < self.imu[-1][0]:
+                self.imu.clear()                    # time went backwards (bag loop, sim restart)
+            self.imu.append((stamp, imu))
 
     def _camera(self, w, h):
         with self.lock:
@@ -93,7 +99,7 @@ class CosmicGpsNode:
         if not self.use_imu:
             return None, ""
         with self.lock:
-            imu = self.imu
+            imu = min(self.imu, key=lambda m: abs(m[0] - stamp)) if self.imu else None
         if imu is None:
             return None, "no IMU yet: vertical assumed along the optical axis"
         if abs(imu[0] - stamp) > self.imu_max_age:
