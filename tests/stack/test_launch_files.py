@@ -20,6 +20,8 @@ LAUNCH_ARGS = {
     "record.launch": ["bag:=/tmp/x.bag"],
     "replay.launch": ["bag:=/tmp/x.bag"],
     "multi_rover.launch": [],
+    "obstacle_detection_demo.launch": ["rviz:=true"],
+    "park_ranger_demo.launch": ["rviz:=true"],
 }
 
 
