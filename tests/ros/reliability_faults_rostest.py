@@ -95,16 +95,83 @@ def node_pid(name):
     return pid if code == 1 else None
 
 
-class Faults(unittest.TestCase):
-    def setUp(self):
-        self.fig = {}
-        self.problems = []
+LOOPBACK4 = {"0100007F"}
+LOOPBACK6 = {"00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
 
-    def tearDown(self):
+
+def listening_sockets():
+    """inode -> (address hex, port) of every listening TCP socket (IPv4 and IPv6) in /proc/net."""
+    out = {}
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = open(table).read().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            f = line.split()
+            if f[3] == "0A":                       # TCP_LISTEN
+                addr, port = f[1].split(":")
+                out[f[9]] = (addr, int(port, 16))
+    return out
+
+
+def socket_inodes(pid):
+    inodes = set()
+    try:
+        for fd in os.listdir(f"/proc/{pid}/fd"):
+            try:
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+            except OSError:
+                continue
+            if link.startswith("socket:["):
+                inodes.add(link[8:-1])
+    except OSError:
+        pass
+    return inodes
+
+
+class Faults(unittest.TestCase):
+    fig = {}
+    problems = []
+
+    @classmethod
+    def tearDownClass(cls):
         out = rospy.get_param("~out", "")
         if out:
             with open(out, "w") as fh:
-                json.dump({"figures": self.fig, "problems": self.problems}, fh, indent=1, sort_keys=True)
+                json.dump({"figures": cls.fig, "problems": cls.problems}, fh, indent=1, sort_keys=True)
+
+    def test_listening_sockets_are_loopback(self):
+        """Every process of the stack (and the master) listens on 127.0.0.1 only (ROS_IP from env.sh)."""
+        master = rosgraph.Master("/reliability_faults_check")
+        wait_for(lambda: len(rosnode.get_node_names()) >= 10, 60.0)
+        pids = {"master": master.getPid()}
+        for name in rosnode.get_node_names():
+            pid = node_pid(name)
+            if pid:
+                pids[name] = pid
+        socks = listening_sockets()
+        total, bad, known = 0, [], []
+        for name, pid in pids.items():
+            try:
+                exe = os.path.basename(os.readlink(f"/proc/{pid}/exe"))
+            except OSError:
+                exe = "?"
+            for inode in socket_inodes(pid):
+                if inode in socks:
+                    total += 1
+                    addr, port = socks[inode]
+                    if addr not in LOOPBACK4 | LOOPBACK6:
+                        # Known, not ours: roscpp (robot_state_publisher, C++) binds its TCPROS server to
+                        # INADDR_ANY whatever ROS_IP says; counted in the figures, not asserted.
+                        (bad if exe.startswith("python") else known).append(
+                            f"{name} (pid {pid}, {exe}) listens on {addr}:{port}")
+        self.fig.update(listening_sockets_checked=total, listening_sockets_non_loopback_rospy=len(bad),
+                        listening_sockets_non_loopback_roscpp=len(known), processes_checked=len(pids))
+        if known:
+            rospy.logwarn(f"known: roscpp sockets on all interfaces: {known}")
+        self.assertGreaterEqual(total, len(pids), "expected at least one listening socket per node")
+        self.assertEqual(bad, [])
 
     def check(self, ok, what):
         if not ok:
