@@ -115,7 +115,10 @@ def save_dem(path, dem, nodata_count=65535):
 
 def _load_image(path, cell_m, height_scale, height_offset, height_range):
     import cv2
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    try:
+        img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    except cv2.error as exc:         # issue 8: a header claiming a huge image raised cv2.error
+        raise ValueError(f"could not read image DEM {path}: {str(exc).strip()[-120:]}") from None
     if img is None:
         raise ValueError(f"could not read image DEM {path}")
     if img.ndim == 3:
@@ -195,9 +198,12 @@ def _load_text(path, cell_m):
 
 def _load_tiff(path, cell_m):
     from PIL import Image
-    with Image.open(path) as im:
-        tags = dict(im.tag_v2) if hasattr(im, "tag_v2") else {}
-        data = np.asarray(im, dtype=np.float64)
+    try:
+        with Image.open(path) as im:
+            tags = dict(im.tag_v2) if hasattr(im, "tag_v2") else {}
+            data = np.asarray(im, dtype=np.float64)
+    except (OSError, Image.DecompressionBombError) as exc:   # issue 8: garbage/truncated TIFFs raised OSError
+        raise ValueError(f"could not read TIFF DEM {path}: {exc}") from None
     if data.ndim != 2:
         raise ValueError(f"{path}: only single-band GeoTIFFs are supported, got shape {data.shape}")
     nodata = tags.get(42113)          # GDAL_NODATA (ASCII)
