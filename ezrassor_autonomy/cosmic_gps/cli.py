@@ -28,7 +28,10 @@ def load_solver_config(path=None):
 
 def _read_image(path):
     import cv2
-    img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    try:
+        img = cv2.imread(path, cv2.IMREAD_UNCHANGED)
+    except cv2.error:                # issue 8: a header claiming a huge image raised cv2.error
+        img = None
     if img is None:
         raise SystemExit(f"error: cannot read image {path!r}")
     return img
