@@ -1,0 +1,313 @@
+"""Benchmark `reliability` (issue 8): bad-input property cases, injected sensor/process faults and a soak.
+
+    python bench/bench_reliability.py [--examples 200] [--soak-m 200] [--world moon] [--seed 3] [--no-soak]
+
+1. Property cases: tests/reliability/test_properties.py with RELIABILITY_EXAMPLES examples per test; cases tried
+   and crashed (contract: ValueError/ConversionError or a finite, valid output). Known failures (documented in
+   docs/RELIABILITY.md, not fixed here because the fix is not minimal) are probed and counted separately.
+2. Faults: tests/ros/reliability_faults.test on the full stack (flat world, 160x120): depth dropped / frozen /
+   NaN, wheel odometry + IMU dropped, obstacle_detection SIGKILLed; stop latencies in sim seconds.
+3. Soak: mission.launch (full stack, 320x240 camera) on a moon world, a loop of goals until --soak-m metres of
+   straight-line legs; RSS and CPU of every node after the first leg and at the end; whether each goal was
+   reached on ground truth; the ground-truth footprint against every boulder (collisions).
+"""
+import argparse
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+sys.path.insert(0, HERE)
+sys.path.insert(0, ROOT)
+
+from _common import write_result  # noqa: E402
+
+OUT = os.path.join(ROOT, "build", "bench")
+ROVER_HALF_WIDTH_M = 0.3       # ground-truth base_link closer than this to a boulder's footprint = a collision
+CLK_TCK = os.sysconf("SC_CLK_TCK")
+
+
+def property_cases(examples):
+    env = dict(os.environ, RELIABILITY_EXAMPLES=str(examples))
+    t0 = time.time()
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:randomly", "-W", "ignore",
+                           os.path.join(ROOT, "tests", "reliability", "test_properties.py")], env=env, cwd=ROOT,
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    with open(os.path.join(OUT, "reliability_property_cases.json")) as fh:
+        d = json.load(fh)
+    fig = {"property_examples_per_test": examples, "property_cases_tried": d["tried"],
+           "property_cases_crashed": d["crashed"], "property_tests_passed": proc.returncode == 0,
+           "property_wall_s": round(time.time() - t0, 1),
+           "property_cases_clear_error": sum(t.get("clear_error", 0) for t in d["targets"].values()),
+           "property_targets": len(d["targets"])}
+    if proc.returncode != 0:
+        print(proc.stdout[-3000:])
+    return fig
+
+
+def known_failures():
+    """Cases found by the property tests and left unfixed (not minimal): probe each, count those still failing."""
+    import numpy as np
+    from ezrassor_autonomy.planning.wedge_bug import Scan, WedgeBug
+    failing = []
+    wb = WedgeBug()
+    wb.set_goal((5.0, 0.0), t=0.0)
+    try:
+        wb.update(0.0, (1.0e6, 0.0, 0.0), Scan(np.linspace(-0.6, 0.6, 16), np.full(16, 3.0)))
+    except MemoryError:
+        failing.append("wedge_bug: first update at a pose 1000 km from the goal -> MemoryError (seen grid)")
+    return failing
+
+
+def fault_run():
+    path = os.path.join(OUT, "reliability_faults.json")
+    if os.path.exists(path):
+        os.remove(path)
+    t0 = time.time()
+    proc = subprocess.run(["rostest", "--text", os.path.join(ROOT, "tests", "ros", "reliability_faults.test"),
+                           f"out:={path}"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                          env=dict(os.environ, ROS_HOME=os.path.join(ROOT, "build", "ros_home")))
+    ok = proc.returncode == 0 and "RESULT: SUCCESS" in proc.stdout
+    if not os.path.exists(path):
+        print(proc.stdout[-4000:])
+        return {"faults_run_ok": False}
+    with open(path) as fh:
+        d = json.load(fh)
+    fig = {k: v for k, v in d["figures"].items() if not isinstance(v, (dict, list))}
+    fig["faults_run_ok"] = ok
+    fig["faults_problems"] = len(d["problems"])
+    fig["faults_wall_s"] = round(time.time() - t0, 1)
+    for p in d["problems"]:
+        print("  fault problem:", p)
+    return fig
+
+
+# ------------------------------------------------------------------------------------------------------ soak
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def proc_sample(pid):
+    """(rss MiB, cpu seconds) of a pid, or None."""
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            rss = next(int(line.split()[1]) for line in fh if line.startswith("VmRSS:")) / 1024.0
+        with open(f"/proc/{pid}/stat") as fh:
+            f = fh.read().rsplit(")", 1)[1].split()
+        return rss, (int(f[11]) + int(f[12])) / CLK_TCK
+    except (OSError, StopIteration, ValueError, IndexError):
+        return None
+
+
+def node_pids(caller):
+    import xmlrpc.client
+
+    import rosgraph
+    import rosnode
+    master = rosgraph.Master(caller)
+    out = {}
+    for name in rosnode.get_node_names():
+        if name.startswith(caller):
+            continue
+        uri = rosnode.get_api_uri(master, name, skip_cache=True)
+        try:
+            code, _, pid = xmlrpc.client.ServerProxy(uri).getPid(caller)
+            if code == 1:
+                out[name] = pid
+        except (OSError, TypeError):
+            pass
+    return out
+
+
+def goal_loop(spec, length_m, radius_m):
+    """Square loops of goals around the start, moved off boulders/craters, until the legs add up to length_m."""
+    sx, sy = spec.start[:2]
+    corners = [(sx + radius_m, sy + radius_m), (sx - radius_m, sy + radius_m), (sx - radius_m, sy - radius_m),
+               (sx + radius_m, sy - radius_m)]
+
+    def clear(x, y):
+        return all(math.hypot(x - o.x, y - o.y) > o.footprint_radius() + 1.2 for o in spec.obstacles)
+
+    goals, total, prev, k = [], 0.0, (sx, sy), 0
+    while total < length_m:
+        gx, gy = corners[k % len(corners)]
+        for r in (0.0, 1.0, 2.0, 3.0):
+            cand = [(gx + r * math.cos(a), gy + r * math.sin(a)) for a in [i * math.pi / 4 for i in range(8)]]
+            good = [c for c in cand if clear(*c)]
+            if good:
+                gx, gy = good[0]
+                break
+        goals.append((gx, gy))
+        total += math.hypot(gx - prev[0], gy - prev[1])
+        prev = (gx, gy)
+        k += 1
+    return goals, total
+
+
+def soak(world, seed, length_m, radius_m, leg_timeout):
+    from ezrassor_sim_bullet.terrain_gen import make_world
+    spec = make_world(world, seed=seed)
+    goals, planned = goal_loop(spec, length_m, radius_m)
+    port = free_port()
+    run_dir = os.path.join(ROOT, "build", "bench", "reliability_soak")
+    os.makedirs(run_dir, exist_ok=True)
+    env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_IP="127.0.0.1",
+               ROS_HOSTNAME="127.0.0.1", ROS_HOME=os.path.join(run_dir, "ros_home"))
+    os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOSTNAME", "ROS_HOME")})
+    sx, sy, syaw = spec.start
+    log = open(os.path.join(run_dir, "roslaunch.log"), "w")
+    launch = subprocess.Popen(["roslaunch", "-p", str(port), "ezrassor_autonomy", "mission.launch",
+                               f"world:={world}", f"seed:={seed}", f"spawn_x:={sx}", f"spawn_y:={sy}",
+                               f"spawn_yaw:={syaw}", "record:=false"], env=env, stdout=log, stderr=subprocess.STDOUT,
+                              start_new_session=True)
+    wall0 = time.time()
+    try:
+        return _soak_run(spec, goals, planned, launch, leg_timeout, wall0)
+    finally:
+        try:
+            os.killpg(launch.pid, signal.SIGINT)
+            launch.wait(timeout=30)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            os.killpg(launch.pid, signal.SIGKILL)
+        log.close()
+
+
+def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
+    import actionlib
+    import rosgraph
+    import rospy
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Odometry
+
+    from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal, NavigateToGoalResult
+
+    ns = "/ezrassor1"
+    deadline = time.time() + 90
+    while not (rosgraph.is_master_online() and rosgraph.Master("/x").hasParam("/use_sim_time")):
+        if time.time() > deadline or launch.poll() is not None:
+            raise SystemExit("soak: the stack did not come up")
+        time.sleep(0.5)
+    caller = "/reliability_soak"
+    rospy.init_node(caller[1:], disable_signals=True)
+    truth = []
+
+    def on_gt(m):
+        p = m.pose.pose.position
+        truth.append((m.header.stamp.to_sec(), p.x, p.y))
+    rospy.Subscriber(f"{ns}/ground_truth/odom", Odometry, on_gt, queue_size=100)
+    client = actionlib.SimpleActionClient(f"{ns}/navigate_to_goal", NavigateToGoalAction)
+    if not client.wait_for_server(rospy.Duration(120.0)):
+        raise SystemExit("soak: navigate_to_goal did not come up")
+    rospy.sleep(2.0)
+    boulders = [o for o in spec.obstacles if o.kind in ("boulder", "box")]
+    results, start_sample, pids0, t_sim0 = [], None, None, rospy.get_time()
+    max_rss = {}
+    for i, (gx, gy) in enumerate(goals):
+        target = PoseStamped()
+        target.header.frame_id = "map"
+        target.header.stamp = rospy.Time.now()
+        target.pose.position.x, target.pose.position.y = gx, gy
+        target.pose.orientation.w = 1.0
+        t_leg = rospy.get_time()
+        client.send_goal(NavigateToGoalGoal(target=target, tolerance=0.0, timeout=leg_timeout))
+        while not client.wait_for_result(rospy.Duration(5.0)):
+            if rospy.get_time() - t_leg > leg_timeout + 30 or launch.poll() is not None:
+                client.cancel_goal()
+                break
+            if pids0 is not None:
+                for name, pid in pids0.items():
+                    s = proc_sample(pid)
+                    if s:
+                        max_rss[name] = max(max_rss.get(name, 0.0), s[0])
+        res = client.get_result()
+        tx, ty = truth[-1][1:] if truth else (math.nan, math.nan)
+        true_d = math.hypot(gx - tx, gy - ty)
+        outcome = res.outcome if res is not None else -1
+        results.append({"goal": (gx, gy), "reached_nav": outcome == NavigateToGoalResult.REACHED,
+                        "true_distance_m": true_d, "sim_s": rospy.get_time() - t_leg})
+        print(f"  soak leg {i + 1}/{len(goals)} -> ({gx:.1f}, {gy:.1f}): outcome {outcome}, true distance "
+              f"{true_d:.2f} m, {rospy.get_time() - t_leg:.0f} s sim, wall {time.time() - wall0:.0f} s", flush=True)
+        if pids0 is None:           # after the first leg: warm (imports, caches, first keyframes) -> baseline
+            pids0 = node_pids(caller)
+            start_sample = {n: proc_sample(p) for n, p in pids0.items()}
+            t_wall_start = time.time()
+        if launch.poll() is not None:
+            break
+    end_pids = node_pids(caller)
+    end_sample = {n: proc_sample(p) for n, p in pids0.items()}
+    wall = time.time() - t_wall_start
+    fig = {"soak_world": f"{spec.name} seed {spec.seed}", "soak_goals": len(goals),
+           "soak_goals_reached": sum(1 for r in results if r["reached_nav"] and r["true_distance_m"] <= 1.0),
+           "soak_goals_reached_navigator": sum(1 for r in results if r["reached_nav"]),
+           "soak_planned_leg_length_m": round(planned, 1), "soak_sim_s": round(rospy.get_time() - t_sim0, 1),
+           "soak_wall_s": round(time.time() - wall0, 1)}
+    dist = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(truth[::10], truth[10::10]))
+    fig["soak_distance_driven_m"] = round(dist, 1)
+    # collisions on ground truth: base_link inside a boulder's footprint grown by the rover's half width
+    import numpy as np
+    if truth and boulders:
+        xy = np.array([t[1:] for t in truth])
+        clear = [float(np.min(np.hypot(xy[:, 0] - o.x, xy[:, 1] - o.y)) - o.footprint_radius()) for o in boulders]
+        fig["soak_min_boulder_clearance_m"] = round(min(clear), 3)
+        fig["soak_collisions_gt"] = sum(1 for c in clear if c < ROVER_HALF_WIDTH_M)
+    growth = []
+    for name, s0 in start_sample.items():
+        s1 = end_sample.get(name)
+        short = name.rsplit("/", 1)[-1]
+        if not s0 or not s1:
+            fig[f"soak_{short}_respawned_or_gone"] = True
+            continue
+        g = 100.0 * (s1[0] - s0[0]) / s0[0]
+        growth.append(g)
+        fig[f"soak_{short}_rss_start_mib"] = round(s0[0], 1)
+        fig[f"soak_{short}_rss_end_mib"] = round(s1[0], 1)
+        fig[f"soak_{short}_rss_growth_pct"] = round(g, 2)
+        fig[f"soak_{short}_cpu_pct"] = round(100.0 * (s1[1] - s0[1]) / max(wall, 1e-3), 1)
+        if end_pids.get(name) != pids0[name]:
+            fig[f"soak_{short}_respawned_or_gone"] = True
+    fig["soak_max_rss_growth_pct"] = round(max(growth), 2) if growth else None
+    with open(os.path.join(OUT, "reliability_soak_legs.json"), "w") as fh:
+        json.dump(results, fh, indent=1)
+    return fig
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--examples", type=int, default=200)
+    ap.add_argument("--soak-m", type=float, default=200.0)
+    ap.add_argument("--world", default="moon")
+    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--radius", type=float, default=12.0, help="m, half side of the square goal loop")
+    ap.add_argument("--leg-timeout", type=float, default=300.0, help="sim s per goal")
+    ap.add_argument("--no-soak", action="store_true")
+    ap.add_argument("--no-faults", action="store_true")
+    a = ap.parse_args()
+    os.makedirs(OUT, exist_ok=True)
+    fig = {}
+    fig.update(property_cases(a.examples))
+    known = known_failures()
+    fig["known_failures"] = len(known)
+    for k in known:
+        print("  known failure:", k)
+    if not a.no_faults:
+        fig.update(fault_run())
+        fig["known_failures"] += int(fig.get("depth_nan_stopped") is False)
+    if not a.no_soak:
+        fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout))
+    crashes = fig["property_cases_crashed"] + fig.get("faults_problems", 0)
+    fig["crashes"] = crashes
+    lat = [v for k, v in fig.items() if k.endswith("_stop_latency_sim_s") and isinstance(v, (int, float))]
+    fig["stop_latency_max_sim_s"] = max(lat) if lat else None
+    write_result("reliability", fig)
+
+
+if __name__ == "__main__":
+    main()
