@@ -387,6 +387,11 @@ class VisualOdometry:
         stamp = float(stamp)
         if not math.isfinite(stamp):          # issue 8: a NaN stamp gave ok=True with a NaN twist
             return VoResult(False, f"stamp {stamp} is not finite: frame skipped", stamp, self.T_odom_base.copy())
+        if self.prev_stamp is not None and stamp < self.prev_stamp - 1.0:
+            # issue 8: the clock jumped back (bag loop, sim restart): every later frame was skipped until time
+            # passed the old stamp; start again from this frame instead
+            self.reset()
+            self.frames = 1
         if self.prev_stamp is not None and stamp <= self.prev_stamp:
             return VoResult(False, f"stamp {stamp:.3f} not after previous {self.prev_stamp:.3f}: frame skipped",
                             stamp, self.T_odom_base.copy())
