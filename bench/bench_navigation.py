@@ -9,7 +9,7 @@ distance to the goal at arrival (odometry drift, not the planner) is reported se
 
     python bench/bench_navigation.py [N_CLUTTERED] [N_OPEN] [--sim N]
 
---sim N adds N closed-loop PyBullet runs on course50 (seeds 0..N-1, 50 m goal, wheel odometry as the pose; slow:
+--sim N adds N closed-loop PyBullet runs on course50 (seeds 0..N-1, 50 m goal, wheel + IMU-yaw dead reckoning; slow:
 about a minute of wall time each on this machine).
 """
 import math
@@ -69,8 +69,9 @@ def summary(rows, prefix):
 
 def run_pybullet(n):
     """The same planner closed-loop in PyBullet (render -> obstacle detection core -> planner), course50 with
-    seeds 0..n-1 (seeded undulation and soil, fixed boulder and craters, 50 m goal), pose from the simulator's
-    wheel odometry (drifts with slip; not the EKF). Contacts from PyBullet."""
+    seeds 0..n-1 (seeded undulation and soil, fixed boulder and craters, 50 m goal), pose by dead reckoning from the
+    simulator's wheel odometry distance along the IMU yaw (not the EKF node; position drifts with wheel slip).
+    Contacts from PyBullet."""
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests", "planning"))
     from sim_loop import run_in_sim
     from ezrassor_sim_bullet.terrain_gen import make_world
@@ -79,7 +80,7 @@ def run_pybullet(n):
         spec = make_world("course50", seed=seed)
         t0 = time.perf_counter()
         res = run_in_sim(spec, spec.goal, max_time=400.0, camera=(320, 240), detector={"max_angle": 25.0},
-                         pose_source="wheel_odometry")
+                         pose_source="wheel_imu")
         wall = time.perf_counter() - t0
         ok = res["state"] == REACHED and res["contacts"] == 0 and res["hole_margin"] > 0
         line = math.hypot(spec.goal[0] - spec.start[0], spec.goal[1] - spec.start[1])

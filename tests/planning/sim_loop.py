@@ -16,8 +16,9 @@ from ezrassor_autonomy.planning.wedge_bug import TERMINAL_STATES, Scan, WedgeBug
 
 def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320, 240), on_step=None,
                sim_config=None, detector=None, pose_source="truth"):
-    """pose_source: "truth" (ground truth) or "wheel_odometry" (the simulator's drifting wheel odometry; the goal
-    is then given to the planner in the odom frame)."""
+    """pose_source: "truth" (ground truth), "wheel_odometry" (the simulator's wheel odometry, drifts with slip)
+    or "wheel_imu" (dead reckoning: wheel forward speed integrated along the IMU's yaw, like an EKF fusing wheel
+    odometry with a 9-axis IMU); for the last two the goal is given to the planner in the odom frame."""
     from ezrassor_sim_bullet.world import SimConfig, Simulation
     cfg = SimConfig(renderer="egl", camera_width=camera[0], camera_height=camera[1], **(sim_config or {}))
     sim = Simulation(spec, cfg)
@@ -31,8 +32,10 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
     try:
         t0 = sim.time
         plan_goal = goal
-        if pose_source == "wheel_odometry":
+        dr = None
+        if pose_source in ("wheel_odometry", "wheel_imu"):
             ox, oy, oyaw = sim.odom_origin
+            dr = [0.0, 0.0, sim.read_wheel_odometry().distance]
             dx, dy = goal[0] - ox, goal[1] - oy
             plan_goal = (math.cos(oyaw) * dx + math.sin(oyaw) * dy, -math.sin(oyaw) * dx + math.cos(oyaw) * dy)
         planner.set_goal(plan_goal, t=t0)
@@ -54,6 +57,15 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             if pose_source == "wheel_odometry":
                 o = sim.read_wheel_odometry()
                 plan_pose = (o.x, o.y, o.yaw)
+            elif pose_source == "wheel_imu":
+                o = sim.read_wheel_odometry()
+                from ezrassor_autonomy.geometry import yaw_from_quat
+                yaw_o = math.atan2(math.sin(yaw_from_quat(sim.read_imu().orientation) - oyaw),
+                                   math.cos(yaw_from_quat(sim.read_imu().orientation) - oyaw))
+                step = o.distance - dr[2]
+                step = math.copysign(step, o.v) if o.v < 0 else step
+                dr = [dr[0] + step * math.cos(yaw_o), dr[1] + step * math.sin(yaw_o), o.distance]
+                plan_pose = (dr[0], dr[1], yaw_o)
             else:
                 plan_pose = (x, y, gt.yaw)
             cmd = planner.update(sim.time - t0, plan_pose, scan, tilt)
