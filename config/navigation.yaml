@@ -50,7 +50,8 @@ bf_distance: 1.3                # m, distance kept from the followed boundary (b
 bf_search_radius: 3.5           # m, the boundary counts as lost beyond this
 leave_margin: 0.3               # m, leave boundary following only this much closer to the goal than where it began
 loop_radius: 1.0                # m, back within this of the hit point after a lap = goal unreachable
-loop_min_path: 8.0              # m, path since the hit point before a return counts as a lap
+loop_min_path: 12.0             # m, path since the hit point before a return counts as a lap (and the heading must have
+                                #   turned by more than 1.5 pi: a lap goes round the obstacle, not back and forth)
 
 # --- recovery and giving up
 progress_timeout: 15.0          # s of commanded driving without moving progress_min_distance -> back up and re-plan

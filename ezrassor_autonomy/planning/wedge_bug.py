@@ -93,7 +93,7 @@ class NavParams:
     bf_search_radius: float = 3.5
     leave_margin: float = 0.3
     loop_radius: float = 1.0
-    loop_min_path: float = 8.0
+    loop_min_path: float = 12.0
     progress_timeout: float = 15.0
     progress_min_distance: float = 0.3
     recovery_distance: float = 0.8
@@ -692,7 +692,8 @@ class WedgeBug:
             if math.hypot(x - hx, y - hy) < 2.0 * self.p.loop_radius and self._d > hd - self.p.leave_margin:
                 side = -hside          # back where an earlier episode began, no closer: go round the other way
         self._hits.append((x, y, side, self._d))
-        self._bf = dict(side=side, hit=np.array([x, y]), d_hit=self._d, path0=self.path_length, turned=0.0)
+        self._bf = dict(side=side, hit=np.array([x, y]), d_hit=self._d, path0=self.path_length, turned=0.0,
+                        rot=0.0, yaw=pose[2])
         self.mode = _BF
         self._prev_heading = None
         self.message = f"boundary following ({'obstacle on the left' if side > 0 else 'obstacle on the right'}): {why}"
@@ -705,7 +706,10 @@ class WedgeBug:
         side = bf["side"]   # +1: obstacle (and goal) on the left, -1: on the right
         here = np.array(pose[:2])
         lapped = self.path_length - bf["path0"]
-        if lapped > p.loop_min_path and np.hypot(*(here - bf["hit"])) < p.loop_radius:
+        bf["rot"] += float(wrap_angle(pose[2] - bf["yaw"]))      # net heading change since the hit point
+        bf["yaw"] = pose[2]
+        if lapped > p.loop_min_path and np.hypot(*(here - bf["hit"])) < p.loop_radius and \
+                abs(bf["rot"]) > 1.5 * math.pi:
             return self._stop(UNREACHABLE, f"goal unreachable: went round the obstacle ({lapped:.1f} m) "
                                            f"without finding a way closer than {bf['d_hit']:.1f} m")
         need = min(p.obstacle_threshold, self._d)
