@@ -58,10 +58,14 @@ def test_recorded_bag_has_the_run_and_replays(mission_run):
     core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
     try:
-        time.sleep(3.0)
+        deadline = time.time() + 60          # roscore takes seconds on a loaded machine
+        while subprocess.run(["rosparam", "list"], env=env, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL).returncode != 0:
+            assert time.time() < deadline, "roscore for the replay did not come up"
+            time.sleep(0.5)
         echo = subprocess.Popen(["rostopic", "echo", "-n", "1", "/ezrassor1/obstacle_detection/combined/header"],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        time.sleep(1.5)
+        time.sleep(3.0)
         play = subprocess.run(["rosbag", "play", "-q", "-r", "20", "-d", "1", bag_path], env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=120)
         assert play.returncode == 0, play.stdout
