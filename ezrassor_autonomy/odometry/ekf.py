@@ -34,6 +34,7 @@ DEFAULT_PROCESS_NOISE = np.array([0.05, 0.05, 0.06, 0.03, 0.03, 0.06, 0.025, 0.0
                                   0.01, 0.01, 0.02, 0.01, 0.01, 0.015])
 MIN_VARIANCE = 1e-9          # robot_localization floors zero variances to this
 MAX_VARIANCE = 1e12          # a larger variance is rejected: it carries no information and overflows P (issue 8)
+MAX_MEASUREMENT = 1e6        # |value| beyond this (m, rad, m/s, rad/s, m/s^2) is no measurement: rejected (issue 8)
 MOON_G = 1.62
 
 
@@ -386,6 +387,9 @@ class Ekf:
             return
         if np.any(d > MAX_VARIANCE):
             res.groups[group] = f"rejected: variance above {MAX_VARIANCE:g}"
+            return
+        if np.any(np.abs(z) > MAX_MEASUREMENT):
+            res.groups[group] = f"rejected: |value| above {MAX_MEASUREMENT:g}"
             return
         if np.any(d < MIN_VARIANCE):
             res.warnings.append(f"{warn_prefix}: zero variance on {[STATE_NAMES[i] for i in idx[d < MIN_VARIANCE]]}"
