@@ -158,7 +158,8 @@ class DemMatcher:
         return (np.asarray(xy, dtype=float) - self.origin) / self.cell_m
 
     def rotated(self, heading):
-        key = int(round(float(heading) / self.quantum)) % int(round(2 * math.pi / self.quantum))
+        heading = math.remainder(float(heading), 2 * math.pi)   # issue 8: a huge heading overflowed int()
+        key = int(round(heading / self.quantum)) % int(round(2 * math.pi / self.quantum))
         rd = self._cache.get(key)
         if rd is None:
             if len(self._cache) >= self._cache_size:

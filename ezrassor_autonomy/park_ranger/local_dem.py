@@ -46,7 +46,8 @@ class LocalGrid:
 
 def make_local_grid(cell_m, min_range_m=0.5, max_range_m=10.0, hfov_deg=74.0):
     """The smallest grid that holds the view wedge at the DEM's cell size."""
-    if not (cell_m > 0 and max_range_m > min_range_m >= 0 and 0 < hfov_deg < 180):
+    # issue 8: a tiny cell (1e-320) overflowed int(); more than 10000 cells per beam is no real DEM
+    if not (cell_m > 0 and max_range_m > min_range_m >= 0 and 0 < hfov_deg < 180 and max_range_m / cell_m <= 1e4):
         raise ValueError(f"bad local grid geometry cell={cell_m} range={min_range_m}..{max_range_m} hfov={hfov_deg}")
     n_forward = int(math.floor(max_range_m / cell_m + 0.5)) + 1
     half_width = max_range_m * math.tan(math.radians(hfov_deg) / 2.0)
