@@ -10,16 +10,17 @@ import os
 import numpy as np
 import pytest
 import yaml
-from hypothesis import HealthCheck, example, given, settings
+from hypothesis import HealthCheck, Phase, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from contract import all_finite, call
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-N = int(os.environ.get("RELIABILITY_EXAMPLES", "60"))
-PROP = settings(max_examples=N, deadline=None, derandomize=True, database=None,
-                suppress_health_check=list(HealthCheck))
+N = int(os.environ.get("RELIABILITY_EXAMPLES", "100"))
+# no shrinking: a failure reports the generated case at once (shrinking long measurement sequences took minutes)
+PROP = settings(max_examples=N, deadline=None, derandomize=True, database=None, report_multiple_bugs=False,
+                phases=[Phase.explicit, Phase.generate], suppress_health_check=list(HealthCheck))
 
 SPECIAL = [math.nan, math.inf, -math.inf, 0.0, -0.0, -1.0, 1e308, -1e308, 1e-320, 3.0e38, 1e9, -1e9]
 bad_float = st.one_of(st.sampled_from(SPECIAL), st.floats(allow_nan=True, allow_infinity=True),
