@@ -127,6 +127,18 @@ def node_pids(caller):
     return out
 
 
+def goal_line(spec, length_m):
+    """Back and forth between the world's goal and its start until the legs add up to length_m."""
+    a, b = tuple(spec.start[:2]), tuple(spec.goal)
+    goals, total, prev = [], 0.0, a
+    while total < length_m:
+        nxt = b if len(goals) % 2 == 0 else a
+        goals.append(nxt)
+        total += math.hypot(nxt[0] - prev[0], nxt[1] - prev[1])
+        prev = nxt
+    return goals, total
+
+
 def goal_loop(spec, length_m, radius_m):
     """Square loops of goals around the start, moved off boulders/craters, until the legs add up to length_m."""
     sx, sy = spec.start[:2]
@@ -152,10 +164,13 @@ def goal_loop(spec, length_m, radius_m):
     return goals, total
 
 
-def soak(world, seed, length_m, radius_m, leg_timeout):
+def soak(world, seed, length_m, radius_m, leg_timeout, route):
     from ezrassor_sim_bullet.terrain_gen import make_world
     spec = make_world(world, seed=seed)
-    goals, planned = goal_loop(spec, length_m, radius_m)
+    if route == "line" and spec.goal is not None:
+        goals, planned = goal_line(spec, length_m)
+    else:
+        goals, planned = goal_loop(spec, length_m, radius_m)
     port = free_port()
     run_dir = os.path.join(ROOT, "build", "bench", "reliability_soak")
     os.makedirs(run_dir, exist_ok=True)
@@ -245,6 +260,7 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
     end_sample = {n: proc_sample(p) for n, p in pids0.items()}
     wall = time.time() - t_wall_start
     fig = {"soak_world": f"{spec.name} seed {spec.seed}", "soak_goals": len(goals),
+           "soak_goals_unreachable_at_once": sum(1 for r in results if not r["reached_nav"] and r["sim_s"] < 2.0),
            "soak_goals_reached": sum(1 for r in results if r["reached_nav"] and r["true_distance_m"] <= 1.0),
            "soak_goals_reached_navigator": sum(1 for r in results if r["reached_nav"]),
            "soak_planned_leg_length_m": round(planned, 1), "soak_sim_s": round(rospy.get_time() - t_sim0, 1),
@@ -283,8 +299,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--examples", type=int, default=200)
     ap.add_argument("--soak-m", type=float, default=200.0)
-    ap.add_argument("--world", default="moon")
-    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--world", default="course50", help="course50 (a moon-like 50 m course) | moon | ...")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--route", default="line", help="line: start <-> the world's goal; square: a loop of goals")
     ap.add_argument("--radius", type=float, default=12.0, help="m, half side of the square goal loop")
     ap.add_argument("--leg-timeout", type=float, default=300.0, help="sim s per goal")
     ap.add_argument("--no-soak", action="store_true")
@@ -301,7 +318,7 @@ def main():
         fig.update(fault_run())
         fig["known_failures"] += int(fig.get("depth_nan_stopped") is False)
     if not a.no_soak:
-        fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout))
+        fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout, a.route))
     crashes = fig["property_cases_crashed"] + fig.get("faults_problems", 0)
     fig["crashes"] = crashes
     lat = [v for k, v in fig.items() if k.endswith("_stop_latency_sim_s") and isinstance(v, (int, float))]
