@@ -210,6 +210,9 @@ def pose_to_numpy(pose):
     q = _finite_or_raise([pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w],
                          "pose orientation")
     n = np.linalg.norm(q)
+    if not np.isfinite(n):                   # issue 8: components near 1e308 overflowed the norm -> zero quaternion
+        q = q / np.max(np.abs(q))
+        n = np.linalg.norm(q)
     if n < 1e-9:
         raise ConversionError("pose orientation is a zero quaternion")
     return p, q / n
