@@ -44,10 +44,14 @@ ENCODINGS = ["rgb8", "bgr8", "rgba8", "mono8", "mono16", "16UC1", "32FC1", "64FC
 
 @PROP
 @given(enc=st.sampled_from(ENCODINGS), h=st.integers(0, 6), w=st.integers(0, 6), step=st.integers(0, 40),
-       data=st.binary(max_size=300), big=st.booleans(), depth=st.booleans())
-def test_image_decoders(enc, h, w, step, data, big, depth):
+       data=st.binary(max_size=300), big=st.booleans(), depth=st.booleans(), consistent=st.booleans())
+def test_image_decoders(enc, h, w, step, data, big, depth, consistent):
     from sensor_msgs.msg import Image
     from ezrassor_autonomy import ros_convert as rc
+    if consistent:          # a well-formed header over random bytes (NaN, inf, negative depths ...)
+        item = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "mono8": 1, "mono16": 2, "16UC1": 2, "32FC1": 4, "64FC1": 8}.get(enc, 1)
+        step = w * item
+        data = (data * (h * step // max(1, len(data)) + 1))[: h * step] if data else bytes(h * step)
     msg = Image(height=h, width=w, encoding=enc, is_bigendian=big, step=step, data=data)
     if depth:
         # metres out: NaN marks no return; never inf, never <= 0
@@ -77,7 +81,9 @@ def test_pointcloud_decoder(names, types, offsets, h, w, point_step, row_step, d
 
 
 @PROP
-@given(p=vec(3), q=vec(4), lin=vec(3), ang=vec(3), cov=st.lists(bad_float, min_size=0, max_size=40))
+@given(p=st.one_of(vec(3), st.lists(st.floats(-1e3, 1e3), min_size=3, max_size=3)),
+       q=st.one_of(vec(4), st.lists(st.floats(-1, 1), min_size=4, max_size=4)), lin=vec(3), ang=vec(3),
+       cov=st.one_of(st.lists(bad_float, min_size=0, max_size=40), st.lists(bad_float, min_size=36, max_size=36)))
 def test_pose_odometry_twist_decoders(p, q, lin, ang, cov):
     from geometry_msgs.msg import Twist, Vector3
     from nav_msgs.msg import Odometry
