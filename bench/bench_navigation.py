@@ -121,6 +121,7 @@ def main(argv):
     figures["all_success_rate"] = sum(r["ok"] for r in allrows) / len(allrows)
     figures["all_collisions_total"] = int(sum(r["collisions"] for r in allrows))
     if n_sim:
+        figures["world"] = "2d_kinematic+pybullet_course50"
         figures.update(run_pybullet(n_sim))
     write_result("navigation", figures)
 
