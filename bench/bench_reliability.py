@@ -319,6 +319,16 @@ def main():
         fig["known_failures"] += int(fig.get("depth_nan_stopped") is False)
     if not a.no_soak:
         fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout, a.route))
+    else:                          # keep the last soak's figures (it takes a quarter of an hour), say from when
+        try:
+            with open(os.path.join(OUT, "reliability.json")) as fh:
+                old = json.load(fh)
+            kept = {k: v for k, v in old.items() if k.startswith("soak_")}
+            if kept:
+                fig.update(kept)
+                fig["soak_from_utc"] = old.get("soak_from_utc", old.get("utc"))
+        except (OSError, ValueError):
+            pass
     crashes = fig["property_cases_crashed"] + fig.get("faults_problems", 0)
     fig["crashes"] = crashes
     lat = [v for k, v in fig.items() if k.endswith("_stop_latency_sim_s") and isinstance(v, (int, float))]

@@ -5,8 +5,9 @@ Sequence on one straight goal (flat world, spawn (-17, 0), goal (17, 0) in the m
   1. depth camera dropped 4 s   -> cmd_vel zero and ground-truth speed ~0 (rover stopped) and it resumes after
   2. depth camera frozen 4 s    -> same (the repeated frame carries its old stamp)
   3. depth camera NaN 4 s       -> recorded: whether the rover stopped (an all-NaN frame is "no returns")
-  4. wheel odometry + IMU dropped 5 s -> the fused estimate neither jumps nor diverges against ground truth
-  5. obstacle_detection killed (SIGKILL) -> rover stops, roslaunch respawns the node, the rover resumes
+  4. depth delayed 0.5 s for 4 s -> recorded; it must resume after
+  5. wheel odometry + IMU dropped 5 s, then flooded x10 5 s -> the fused estimate neither jumps nor diverges
+  6. obstacle_detection killed (SIGKILL) -> rover stops, roslaunch respawns the node, the rover resumes
 Figures (stop latencies etc.) go to ~out as JSON for bench/bench_reliability.py; no timing is asserted.
 """
 import json
@@ -177,11 +178,11 @@ class Faults(unittest.TestCase):
         if not ok:
             self.problems.append(what)
 
-    def stop_phase(self, name, relay, mode, mon, hold=4.0, expect_stop=True):
+    def stop_phase(self, name, relay, mode, mon, hold=4.0, expect_stop=True, value=0.5):
         t_drive = wait_for(lambda: mon.speed() > 0.15, 60.0)
         self.assertIsNotNone(t_drive, f"{name}: the rover is not driving before the fault")
         t0 = rospy.get_time()
-        relay.set_mode(mode)
+        relay.set_mode(mode, value)
         t_cmd = wait_for(lambda: mon.cmd_zero_since(t0), hold)
         t_stop = wait_for(lambda: not mon.moving(), max(0.0, t0 + hold - rospy.get_time()))
         wait_for(lambda: False, max(0.0, t0 + hold - rospy.get_time()))
@@ -234,23 +235,30 @@ class Faults(unittest.TestCase):
             injected += 1
             recovered += bool(self.fig[f"{name}_resumed"])
 
-        # wheel odometry + IMU lost while driving: the estimate must not jump or run away
-        self.assertIsNotNone(wait_for(lambda: mon.speed() > 0.15, 60.0), "not driving before the odometry fault")
-        t0 = rospy.get_time()
-        relays["wheel_odom"].set_mode("drop")
-        relays["imu"].set_mode("drop")
-        wait_for(lambda: False, 5.0)
-        relays["wheel_odom"].set_mode("pass")
-        relays["imu"].set_mode("pass")
-        wait_for(lambda: False, 3.0)
-        e0, emax, step = self.loc_error(mon, t0, rospy.get_time())
-        injected += 2
-        self.fig.update(odom_imu_drop_error_start_m=round(e0, 3), odom_imu_drop_error_max_m=round(emax, 3),
-                        odom_imu_drop_max_estimate_step_m=round(step, 3),
-                        odom_imu_drop_error_growth_m=round(emax - e0, 3))
-        ok = math.isfinite(emax) and emax - e0 < 0.5 and step < 0.25
-        self.check(ok, f"odometry/IMU drop: estimate error {e0:.2f} -> max {emax:.2f} m, max step {step:.2f} m")
-        recovered += 2 * ok
+        # depth delayed 0.5 s: recorded (the scans are 0.5 s old, inside scan_timeout, so the rover may drive on)
+        self.stop_phase("depth_delay_0_5s", relays["depth"], "delay", mon, expect_stop=False)
+        injected += 1
+        recovered += bool(self.fig["depth_delay_0_5s_resumed"])
+
+        # wheel odometry + IMU lost, then flooded (every message 10 times), while driving: the estimate must not
+        # jump or run away
+        for name, mode in (("odom_imu_drop", "drop"), ("odom_imu_flood", "flood")):
+            self.assertIsNotNone(wait_for(lambda: mon.speed() > 0.15, 60.0), f"not driving before {name}")
+            t0 = rospy.get_time()
+            relays["wheel_odom"].set_mode(mode, 10)
+            relays["imu"].set_mode(mode, 10)
+            wait_for(lambda: False, 5.0)
+            relays["wheel_odom"].set_mode("pass")
+            relays["imu"].set_mode("pass")
+            wait_for(lambda: False, 3.0)
+            e0, emax, step = self.loc_error(mon, t0, rospy.get_time())
+            injected += 2
+            self.fig.update({f"{name}_error_start_m": round(e0, 3), f"{name}_error_max_m": round(emax, 3),
+                             f"{name}_max_estimate_step_m": round(step, 3),
+                             f"{name}_error_growth_m": round(emax - e0, 3)})
+            ok = math.isfinite(emax) and emax - e0 < 0.5 and step < 0.25
+            self.check(ok, f"{name}: estimate error {e0:.2f} -> max {emax:.2f} m, max step {step:.2f} m")
+            recovered += 2 * ok
 
         # process fault: obstacle_detection killed -> stop, respawn, resume
         self.assertIsNotNone(wait_for(lambda: mon.speed() > 0.15, 60.0), "not driving before the kill")
