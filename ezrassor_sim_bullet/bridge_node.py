@@ -89,9 +89,9 @@ class SimBridge:
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.pub = {
             "color": rospy.Publisher("color/image_raw", Image, queue_size=2),
-            "color_info": rospy.Publisher("color/camera_info", CameraInfo, queue_size=2),
+            "color_info": rospy.Publisher("color/camera_info", CameraInfo, queue_size=10),
             "depth": rospy.Publisher("depth/image_raw", Image, queue_size=2),
-            "depth_info": rospy.Publisher("depth/camera_info", CameraInfo, queue_size=2),
+            "depth_info": rospy.Publisher("depth/camera_info", CameraInfo, queue_size=10),
             "imu": rospy.Publisher("imu", Imu, queue_size=20),
             "odom": rospy.Publisher("wheel_odom", Odometry, queue_size=20),
             "gt": rospy.Publisher("ground_truth/odom", Odometry, queue_size=20),
