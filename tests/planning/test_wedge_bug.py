@@ -215,3 +215,17 @@ def test_random_worlds_reach_with_no_collisions():
         assert res["collisions"] == 0, seed
         ok += res["state"] == wb.REACHED
     assert ok == 2
+
+
+def test_a_new_goal_after_unreachable_starts_from_fresh_perception():
+    """Giving up on one goal must not make every later goal fail at once (the soak's failure): after an
+    UNREACHABLE the next goal re-senses instead of trusting the remembered obstacles that trapped it."""
+    box = np.vstack([wall(2.5, -2.5, 2.5, 2.5), wall(-2.5, 2.5, 2.5, 2.5), wall(-2.5, -2.5, 2.5, -2.5),
+                     wall(-2.5, -2.5, -2.5, 2.5)])
+    w = World2D(circles=box)
+    planner = WedgeBug()
+    first = run_episode(w, planner, (10.0, 0.0), max_time=600)
+    assert first["state"] == wb.UNREACHABLE
+    w.circles = np.zeros((0, 3))          # the way out opens (e.g. a false obstacle cleared)
+    second = run_episode(w, planner, (10.0, 0.0), max_time=w.time + 300)
+    assert second["state"] == wb.REACHED and second["collisions"] == 0
