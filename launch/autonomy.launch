@@ -36,6 +36,9 @@
   <arg name="control" default="autonomy" doc="autonomy | gamepad | keyboard | dual (gamepad + autonomy)"/>
   <arg name="joystick_dev" default="/dev/input/js0"/>
   <arg name="navigation" default="true" doc="run the WedgeBug navigator"/>
+  <arg name="max_obstacle_angle" default="25.0" doc="deg, steepest climbable incline for obstacle detection. The
+       original's 45 lets the planner see a crater's inner wall only from its rim (course50: the rover drove onto the
+       3 m crater's rim and ended trapped); the navigation tests and the main job use 25"/>
   <arg name="original_hike_test" default="false" doc="the original's 3 m gap test for holes; on rolling terrain it flags
        shadows behind crests (measured: 11.4 % of beams on moon worlds, 40 beams in 23 of 30 frames on course50) and
        finds no hole the depression test misses, so the stack runs without it"/>
@@ -52,6 +55,7 @@
     <node pkg="ezrassor_autonomy" type="obstacle_detection" name="obstacle_detection" respawn="true" respawn_delay="1">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/obstacle_detection.yaml"/>
       <param name="enable_hike_test" value="$(arg original_hike_test)"/>
+      <param name="max_angle" value="$(arg max_obstacle_angle)"/>
     </node>
 
     <node if="$(arg visual_odometry)" pkg="ezrassor_autonomy" type="visual_odometry" name="visual_odometry"
