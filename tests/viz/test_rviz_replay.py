@@ -26,7 +26,6 @@ def _free_port():
 def write_bag(path, seconds=6.0):
     import rosbag
     import rospy
-    from geometry_msgs.msg import TransformStamped
     from rosgraph_msgs.msg import Clock
     from tf2_msgs.msg import TFMessage
 
