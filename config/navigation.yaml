@@ -8,7 +8,11 @@ scan_topic: obstacle_detection/combined   # LaserScan of nearest obstacles/holes
 imu_topic: imu                  # sensor_msgs/Imu, orientation gives the tilt
 cmd_vel_topic: cmd_vel          # geometry_msgs/Twist output
 rate: 10.0                      # Hz, control loop rate
-scan_timeout: 1.0               # s, an older scan (or none) stops the rover (STOPPED_STALE)
+scan_timeout: 0.25              # s, an older scan (or none) stops the rover (STOPPED_STALE). 10 Hz camera: 2.5 frame
+                                #   periods; scan age in normal runs (sim time, loaded machine) is 0.0x-0.1x s
+blind_nan_fraction: 0.9         # a scan with at least this fraction of NaN beams (no depth data) is "blind": STOPPED_STALE
+stale_check_rate: 50.0          # Hz, watchdog that zeroes cmd_vel the moment the scan goes stale (0 = only the loop)
+time_jump_tolerance: 1.0        # s, ROS time this far behind the last step = jumped back: clear scans/tf, restart goal
 pose_timeout: 0.5               # s, an older tf pose (or none) stops the rover (STOPPED_STALE)
 imu_timeout: 1.0                # s, an older IMU reading is ignored (no tilt check) with a warning
 
@@ -34,12 +38,14 @@ footprint_rear: 0.40            # m, rover outline behind base_link (wheels 0.38
 footprint_half_width: 0.5       # m, rover outline half width (the 1.0 m wide drums)
 turn_margin: 0.15               # m, clearance the swept outline keeps from known obstacles
 seen_cell: 0.2                  # m, cell of the seen-free grid (the outline may only sweep space seen free or driven)
+seen_half_size: 50.0            # m, the seen-free grid covers +-this round the rover and scrolls with it (bounded memory)
 unknown_grace_time: 4.0         # s, after backing up as far as possible, unseen space may be swept for this long
 start_free_radius: 1.5          # m, disc round the rover assumed free when a goal starts (it has room to turn where it stands)
 blind_steer_rate: 0.05          # rad/s, below this a forward arc counts as straight: only its rear swing must be in seen space
 scan_min_range: 0.45            # m, scan returns nearer than this to the camera are ignored (image-edge artefacts; nearer
                                 #   obstacles were seen on the approach and are in the memory)
 freeze_timeout: 20.0            # s, zero commands for this long (no way to turn or roll) -> back up and re-plan
+trap_retry_time: 30.0           # s, boxed in: forget obstacles not in the current scan and re-plan; trapped again within this -> UNREACHABLE
 scan_neighbour_support: 1       # 1: a return needs a neighbouring beam within 0.3 m of range to count (single-beam noise), 0: off
 
 # --- arrival, wedges, boundary following

@@ -110,12 +110,14 @@ class NavParams:
     memory_clear_min_range: float = 1.0
     virtual_obstacle_time: float = 600.0
     seen_cell: float = 0.2
+    seen_half_size: float = 50.0
     unknown_grace_time: float = 4.0
     start_free_radius: float = 1.5
     blind_steer_rate: float = 0.05
     scan_min_range: float = 0.45
     scan_neighbour_support: float = 1.0
     freeze_timeout: float = 20.0
+    trap_retry_time: float = 30.0
 
     @classmethod
     def from_dict(cls, d):
@@ -196,6 +198,9 @@ class WedgeBug:
         self._seen = None
         self._allow_unknown_until = -np.inf
         self._t = 0.0
+        self._d = float("nan")              # distance / bearing to the goal at the last update
+        self._bearing = float("nan")
+        self._trap_reset_t = -np.inf        # when a trap last made the planner forget unconfirmed obstacles
         self.goal = None
         self.state = IDLE
         self.message = "no goal"
@@ -256,6 +261,13 @@ class WedgeBug:
             self.state = CANCELLED
             self.message = message
         self._v = 0.0
+
+    def _forget_unconfirmed(self):
+        """Keep only the obstacle points of the latest scan; drop virtual walls."""
+        keep = self._mem_t >= self._t - 1e-6
+        self._mem, self._mem_t = self._mem[keep], self._mem_t[keep]
+        self._virt = np.zeros((0, 2))
+        self._virt_t = np.zeros(0)
 
     def clear_memory(self):
         self._mem = np.zeros((0, 2))
@@ -436,9 +448,29 @@ class WedgeBug:
         return out
 
     def _init_seen(self, x, y, half_size):
+        """A fixed-size grid round (x, y) (memory bounded whatever the goal distance); _follow_seen scrolls it."""
         n = int(2 * half_size / self.p.seen_cell) + 1
         self._seen = np.full((n, n), -np.inf, np.float32)     # time each cell was last seen free
         self._seen_origin = (x - half_size, y - half_size)
+
+    def _follow_seen(self, x, y):
+        """Re-centre the seen grid on the rover (copying the overlap) once it is within a quarter of the edge."""
+        c = self.p.seen_cell
+        n = self._seen.shape[0]
+        ix, iy, ok = self._grid_index(x, y)
+        if ok and min(ix, iy, n - 1 - ix, n - 1 - iy) > n // 4:
+            return
+        half = (n - 1) * c / 2.0
+        if not (math.isfinite(x) and math.isfinite(y)) or abs(x) > 1e7 or abs(y) > 1e7:
+            return
+        sx = int(round((x - half - self._seen_origin[0]) / c))      # shift in cells
+        sy = int(round((y - half - self._seen_origin[1]) / c))
+        new = np.full_like(self._seen, -np.inf)
+        if abs(sx) < n and abs(sy) < n:
+            new[max(0, -sx):n - max(0, sx), max(0, -sy):n - max(0, sy)] = \
+                self._seen[max(0, sx):n - max(0, -sx), max(0, sy):n - max(0, -sy)]
+        self._seen = new
+        self._seen_origin = (self._seen_origin[0] + sx * c, self._seen_origin[1] + sy * c)
 
     def _mark_seen(self, scan, pose, extra_radius=0.0):
         p = self.p
@@ -538,7 +570,10 @@ class WedgeBug:
             self.t_start = self._t
         if self.start_distance is None:
             self.start_distance = self._d
-            self._init_seen(x, y, 1.5 * self._d + 30.0)
+        if self._seen is None:
+            self._init_seen(x, y, self.p.seen_half_size)
+        else:
+            self._follow_seen(x, y)
         self._dt = 0.0 if self._last_t is None else float(np.clip(self._t - self._last_t, 0.0, 1.0))
         self._last_t = self._t
         if self._last_xy is not None:
@@ -851,9 +886,15 @@ class WedgeBug:
             self._maneuver = None
             self._anchor = None
             if rear_free < rear_need and moved < 0.05 and m["kind"] == "clear":
-                # boxed in front and rear: turn slowly anyway only if there is room; otherwise give up
+                # boxed in front and rear: turn slowly anyway only if there is room. Else first forget what the
+                # camera does not see now (remembered points, virtual walls: they may be drifted or stale) and
+                # re-plan; give up only when that happened less than trap_retry_time ago
                 if not self._turn_safe(0.5) and not self._turn_safe(-0.5):
-                    return self._stop(UNREACHABLE, "goal unreachable: trapped (no room to turn or back up)")
+                    if self._t - self._trap_reset_t < p.trap_retry_time:
+                        return self._stop(UNREACHABLE, "goal unreachable: trapped (no room to turn or back up)")
+                    self._trap_reset_t = self._t
+                    self._forget_unconfirmed()
+                    self._allow_unknown_until = self._t + p.unknown_grace_time
             return None
         self._v = -p.recovery_speed
         return self._cmd(-p.recovery_speed, 0.0, m["state"], m["msg"])

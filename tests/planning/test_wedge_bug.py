@@ -229,3 +229,32 @@ def test_a_new_goal_after_unreachable_starts_from_fresh_perception():
     w.circles = np.zeros((0, 3))          # the way out opens (e.g. a false obstacle cleared)
     second = run_episode(w, planner, (10.0, 0.0), max_time=w.time + 300)
     assert second["state"] == wb.REACHED and second["collisions"] == 0
+
+
+def test_boxed_in_by_stale_memory_forgets_it_and_goes_on():
+    """Remembered points and virtual walls all round the rover that the camera no longer confirms (drift, a
+    cleared false obstacle) must not end the goal as 'trapped': the planner forgets what it cannot see, re-plans."""
+    a = np.linspace(0.0, 2 * math.pi, 90, endpoint=False)
+    planner = WedgeBug()
+    planner._virt = np.stack([0.75 * np.cos(a), 0.75 * np.sin(a)], axis=1)
+    planner._virt_t = np.zeros(len(a))
+    res = run_episode(World2D(circles=np.zeros((0, 3))), planner, (10.0, 0.0), max_time=300)
+    assert res["state"] == wb.REACHED and res["collisions"] == 0
+
+
+def test_seen_grid_is_bounded_and_scrolls_with_the_rover():
+    """A pose far from where the grid began must neither allocate a goal-sized grid (MemoryError at 1000 km)
+    nor lose the seen-free test: a 150 m goal is reached with the grid at its fixed size."""
+    p = NavParams()
+    n = int(2 * p.seen_half_size / p.seen_cell) + 1
+    far = WedgeBug()
+    far.set_goal((0.0, 0.0), t=0.0)
+    scan = Scan(np.linspace(-0.6, 0.6, 40), np.full(40, np.inf), 4.0)
+    cmd = far.update(0.0, (1.0e6, 0.0, 0.0), scan)
+    assert far._seen.shape == (n, n) and math.isfinite(cmd.v) and math.isfinite(cmd.w)
+    planner = WedgeBug()
+    res = run_episode(World2D(circles=np.zeros((0, 3))), planner, (150.0, 0.0), max_time=900)
+    assert res["state"] == wb.REACHED and res["collisions"] == 0
+    assert planner._seen.shape == (n, n)
+    ix, iy, ok = planner._grid_index(149.0, 0.0)
+    assert ok
