@@ -1,17 +1,24 @@
 """Benchmark `navigation`: WedgeBug on seeded procedural worlds with 50 m goals.
 
-RUNS IN THE 2-D KINEMATIC WORLD (ezrassor_autonomy/planning/world2d.py), not in PyBullet: unicycle rover with the
-Mini-RASSOR outline (drums raised), boulders / craters as no-go discs plus boulder arcs (concave traps), a ray-cast
-74 deg, 4 m obstacle scan, and drifting odometry (1 % scale and yaw-rate error) as the planner's pose, so it
-localizes from odometry, not ground truth. Success = REACHED (in the odometry frame) with no collision; the true
-distance to the goal at arrival (odometry drift, not the planner) is reported separately. Two sets: cluttered (density 1) and open terrain
-(density 0.15, for the path <= 1.3 x straight line target).
+Main set, in the PyBullet simulator (--sim N, default 20, plus --sim-open 5): procedural lunar worlds
+(terrain_gen.world_moon: power-law craters and boulders, undulating relief, loose soil), start and goal 50 m apart,
+closed loop render -> obstacle detection core -> WedgeBug core -> cmd_vel, the pose from the stack's fused odometry
+(the EKF core on wheel odometry, IMU and visual odometry, configured by config/ekf.yaml and
+config/visual_odometry.yaml; tests/planning/sim_loop.py FusedOdometry), never ground truth. Success = the navigator
+reports REACHED (in its odom frame) with 0 collisions and 0 crater entries; collision = a rover link touching a
+boulder of radius >= 0.2 m, or any non-wheel link touching any rock (PyBullet contacts); crater entry = base_link
+inside 70 % of a crater's radius (ground truth). The true distance to the goal at arrival (odometry drift) is
+reported separately. The open set (few craters and boulders) checks path <= 1.3 x straight line.
 
-    python bench/bench_navigation.py [N_CLUTTERED] [N_OPEN] [--sim N]
+Second set, in the 2-D kinematic world (ezrassor_autonomy/planning/world2d.py; fast): unicycle rover with the
+Mini-RASSOR outline, boulders / craters as no-go discs plus boulder arcs (concave traps), a ray-cast 74 deg 4 m
+scan and 1 %-drifting odometry; cluttered (density 1) and open (0.15) sets.
 
---sim N adds N closed-loop PyBullet runs on course50 (seeds 0..N-1, 50 m goal, wheel + IMU-yaw dead reckoning; slow:
-about a minute of wall time each on this machine).
+    python bench/bench_navigation.py [N_CLUTTERED] [N_OPEN] [--sim N] [--sim-open M] [--seeds 3,7] [--sim-only]
+
+About 40-60 s of wall time per PyBullet world on this machine (2 cores, 320x240 camera).
 """
+import argparse
 import math
 import os
 import sys
@@ -67,62 +74,111 @@ def summary(rows, prefix):
     return out
 
 
-def run_pybullet(n):
-    """The same planner closed-loop in PyBullet (render -> obstacle detection core -> planner), course50 with
-    seeds 0..n-1 (seeded undulation and soil, fixed boulder and craters, 50 m goal), pose by dead reckoning from the
-    simulator's wheel odometry distance along the IMU yaw (not the EKF node; position drifts with wheel slip).
-    Contacts from PyBullet."""
+# procedural lunar worlds for the simulator set (terrain_gen.world_moon): 60 m square, start and goal 50 m apart on a
+# seeded line through the centre. Relief: 0.2 m rms undulation, wavelengths >= 4 m (median slope ~6 deg); the
+# default 0.35 m / 2 m relief has p99 slopes of 30 deg, beyond the rover's 20 deg tilt limit almost everywhere.
+MOON = dict(size_m=60.0, goal_distance=GOAL_M, undulation_m=0.2, undulation_lmin_m=4.0)
+MOON_OPEN = dict(MOON, crater_density=0.002, boulder_density=0.004)
+# a boulder this big (radius, m) or bigger is an obstacle: a wheel touching it is a collision; smaller rocks
+# (the obstacle detector's scale: a 0.2 m rock stands ~0.2 m proud) are driven over, and only a body, arm or drum
+# touching them counts
+COLLISION_BOULDER_RADIUS = 0.2
+
+
+def sim_run(spec, max_time):
+    """One closed-loop run in PyBullet; returns the row of figures."""
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests", "planning"))
     from sim_loop import run_in_sim
+    hits = {}
+    drops = {}
+    craters = [(k, o) for k, o in enumerate(spec.obstacles) if o.kind in ("crater", "hole")]
+
+    def on_step(sim, planner, cmd):
+        for c in sim.body_contacts_with_obstacles():
+            o = spec.obstacles[c["obstacle"]]
+            if "wheel" not in c["link"] or o.radius >= COLLISION_BOULDER_RADIUS:
+                hits.setdefault(c["obstacle"], (round(sim.time, 1), c["link"], round(o.radius, 2)))
+        x, y = sim.ground_truth().position[:2]
+        for k, o in craters:
+            if math.hypot(x - o.x, y - o.y) < 0.7 * o.radius:
+                drops.setdefault(k, (round(sim.time, 1), round(o.radius, 2)))
+
+    t0 = time.perf_counter()
+    res = run_in_sim(spec, spec.goal, max_time=max_time, camera=(320, 240), detector={"max_angle": 25.0},
+                     pose_source="fused", on_step=on_step)
+    wall = time.perf_counter() - t0
+    line = math.hypot(spec.goal[0] - spec.start[0], spec.goal[1] - spec.start[1])
+    ok = res["state"] == REACHED and not hits and not drops
+    return dict(seed=spec.seed, ok=ok, state=res["state"], collisions=len(hits), drops=len(drops),
+                hits=hits, drop_craters=drops, ratio=res["path_length"] / line, sim_time=res["time"], wall=wall,
+                true_error=res["true_distance"], speed=(line - res["true_distance"]) / res["time"],
+                vo_ok=res["vo_ok_fraction"], msg=res["message"])
+
+
+def run_pybullet(seeds, world_kwargs, prefix, max_time=600.0):
+    """The planner closed-loop in PyBullet on procedural lunar worlds: render -> obstacle detection core ->
+    WedgeBug core -> cmd_vel, pose from the stack's fused odometry (EKF core on wheel odometry, IMU and visual
+    odometry; sim_loop.FusedOdometry), never ground truth. Collisions and crater entries from PyBullet / ground
+    truth."""
     from ezrassor_sim_bullet.terrain_gen import make_world
     rows = []
-    for seed in range(n):
-        spec = make_world("course50", seed=seed)
-        t0 = time.perf_counter()
-        res = run_in_sim(spec, spec.goal, max_time=400.0, camera=(320, 240), detector={"max_angle": 25.0},
-                         pose_source="wheel_imu")
-        wall = time.perf_counter() - t0
-        ok = res["state"] == REACHED and res["contacts"] == 0 and res["hole_margin"] > 0
-        line = math.hypot(spec.goal[0] - spec.start[0], spec.goal[1] - spec.start[1])
-        rows.append(dict(ok=ok, contacts=res["contacts"], ratio=res["path_length"] / line, sim_time=res["time"],
-                         wall=wall, true_error=res["true_distance"], speed=(line - res["true_distance"]) / res["time"],
-                         state=res["state"]))
-        print(f"  pybullet course50 seed {seed:3d}: {STATE_NAMES[res['state']]:<18} ok={ok!s:<5} "
-              f"contacts={res['contacts']} path/line={rows[-1]['ratio']:.2f} true_err={res['true_distance']:.2f}m "
-              f"sim={res['time']:.0f}s wall={wall:.0f}s  {res['message'][:60]}", flush=True)
+    for seed in seeds:
+        spec = make_world("moon", seed=seed, **world_kwargs)
+        r = sim_run(spec, max_time)
+        rows.append(r)
+        print(f"  {prefix} moon seed {seed:3d}: {STATE_NAMES[r['state']]:<13} ok={r['ok']!s:<5} "
+              f"collisions={r['collisions']} drops={r['drops']} path/line={r['ratio']:.2f} "
+              f"true_err={r['true_error']:.2f}m sim={r['sim_time']:.0f}s wall={r['wall']:.0f}s "
+              f"{r['msg'][:60]} {r['hits'] or ''} {r['drop_craters'] or ''}", flush=True)
     ok = [r for r in rows if r["ok"]]
-    out = {"pybullet_worlds": n, "pybullet_success_rate": len(ok) / n,
-           "pybullet_contact_runs": sum(r["contacts"] > 0 for r in rows),
-           "pybullet_sim_time_per_run_s": float(np.mean([r["sim_time"] for r in rows])),
-           "pybullet_wall_time_per_run_s": float(np.mean([r["wall"] for r in rows]))}
+    n = len(rows)
+    out = {f"{prefix}_worlds": n, f"{prefix}_success_rate": len(ok) / n,
+           f"{prefix}_collision_runs": sum(r["collisions"] > 0 for r in rows),
+           f"{prefix}_collisions_total": int(sum(r["collisions"] for r in rows)),
+           f"{prefix}_crater_entry_runs": sum(r["drops"] > 0 for r in rows),
+           f"{prefix}_not_reached_runs": sum(r["state"] != REACHED for r in rows),
+           f"{prefix}_sim_time_per_run_s": float(np.mean([r["sim_time"] for r in rows])),
+           f"{prefix}_wall_time_per_run_s": float(np.mean([r["wall"] for r in rows])),
+           f"{prefix}_vo_ok_fraction_mean": float(np.mean([r["vo_ok"] for r in rows])),
+           f"{prefix}_failed_seeds": " ".join(str(r["seed"]) for r in rows if not r["ok"])}
     if ok:
-        out["pybullet_path_over_line_mean"] = float(np.mean([r["ratio"] for r in ok]))
-        out["pybullet_progress_speed_mean_mps"] = float(np.mean([r["speed"] for r in ok]))
-        out["pybullet_true_final_error_mean_m"] = float(np.mean([r["true_error"] for r in ok]))
+        out[f"{prefix}_path_over_line_mean"] = float(np.mean([r["ratio"] for r in ok]))
+        out[f"{prefix}_path_over_line_max"] = float(np.max([r["ratio"] for r in ok]))
+        out[f"{prefix}_progress_speed_mean_mps"] = float(np.mean([r["speed"] for r in ok]))
+        out[f"{prefix}_true_final_error_mean_m"] = float(np.mean([r["true_error"] for r in ok]))
+        out[f"{prefix}_true_final_error_max_m"] = float(np.max([r["true_error"] for r in ok]))
     return out
 
 
 def main(argv):
-    n_sim = 0
-    if "--sim" in argv:
-        i = argv.index("--sim")
-        n_sim = int(argv[i + 1])
-        argv = argv[:i] + argv[i + 2:]
-    n_clutter = int(argv[0]) if argv else 20
-    n_open = int(argv[1]) if len(argv) > 1 else 5
-    print(f"navigation benchmark in the 2-D kinematic world (NOT PyBullet): {n_clutter} cluttered + {n_open} open "
-          f"worlds, {GOAL_M:.0f} m goals, odometry error {ODOM_ERROR:.0%}")
-    clutter = run_set(range(n_clutter), 1.0)
-    opened = run_set(range(1000, 1000 + n_open), 0.15)
-    figures = {"world": "2d_kinematic", "goal_distance_m": GOAL_M, "odom_error_fraction": ODOM_ERROR}
-    figures.update(summary(clutter, "cluttered"))
-    figures.update(summary(opened, "open"))
-    allrows = clutter + opened
-    figures["all_success_rate"] = sum(r["ok"] for r in allrows) / len(allrows)
-    figures["all_collisions_total"] = int(sum(r["collisions"] for r in allrows))
-    if n_sim:
-        figures["world"] = "2d_kinematic+pybullet_course50"
-        figures.update(run_pybullet(n_sim))
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("n_cluttered", type=int, nargs="?", default=20, help="2-D cluttered worlds")
+    ap.add_argument("n_open", type=int, nargs="?", default=5, help="2-D open worlds")
+    ap.add_argument("--sim", type=int, default=20, help="PyBullet lunar worlds (seeds 0..N-1)")
+    ap.add_argument("--sim-open", type=int, default=5, help="PyBullet open lunar worlds (seeds 100..)")
+    ap.add_argument("--seeds", default="", help="comma-separated PyBullet seeds instead of 0..N-1")
+    ap.add_argument("--sim-only", action="store_true", help="skip the 2-D worlds")
+    a = ap.parse_args(argv)
+    figures = {"goal_distance_m": GOAL_M}
+    if not a.sim_only:
+        print(f"2-D kinematic world: {a.n_cluttered} cluttered + {a.n_open} open worlds, {GOAL_M:.0f} m goals, "
+              f"odometry error {ODOM_ERROR:.0%}")
+        clutter = run_set(range(a.n_cluttered), 1.0)
+        opened = run_set(range(1000, 1000 + a.n_open), 0.15)
+        figures["odom_error_fraction_2d"] = ODOM_ERROR
+        figures.update(summary(clutter, "cluttered"))
+        figures.update(summary(opened, "open"))
+        allrows = clutter + opened
+        figures["all_2d_success_rate"] = sum(r["ok"] for r in allrows) / len(allrows)
+        figures["all_2d_collisions_total"] = int(sum(r["collisions"] for r in allrows))
+    seeds = [int(s) for s in a.seeds.split(",") if s.strip()] or list(range(a.sim))
+    if seeds:
+        print(f"PyBullet: {len(seeds)} procedural lunar worlds {MOON}, fused odometry")
+        figures.update(run_pybullet(seeds, MOON, "moon"))
+    if a.sim_open:
+        print(f"PyBullet: {a.sim_open} open lunar worlds {MOON_OPEN}, fused odometry")
+        figures.update(run_pybullet(range(100, 100 + a.sim_open), MOON_OPEN, "moon_open"))
+    figures["moon_world"] = " ".join(f"{k}={v}" for k, v in MOON.items())
     write_result("navigation", figures)
 
 

@@ -18,6 +18,7 @@ def main(argv):
     sys.path.insert(0, os.path.dirname(HERE))
     for name in names:
         print(f"=== bench {name}")
+        sys.argv = [os.path.join(HERE, f"bench_{name}.py")]    # each benchmark runs with its default arguments
         runpy.run_path(os.path.join(HERE, f"bench_{name}.py"), run_name="__main__")
 
 

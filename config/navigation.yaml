@@ -13,6 +13,7 @@ scan_timeout: 0.25              # s, an older scan (or none) stops the rover (ST
 blind_nan_fraction: 0.9         # a scan with at least this fraction of NaN beams (no depth data) is "blind": STOPPED_STALE
 stale_check_rate: 50.0          # Hz, watchdog that zeroes cmd_vel the moment the scan goes stale (0 = only the loop)
 time_jump_tolerance: 1.0        # s, ROS time this far behind the last step = jumped back: clear scans/tf, restart goal
+state_log_period: 60.0          # s, log the sizes of the planner's arrays this often while driving (0 = never)
 pose_timeout: 0.5               # s, an older tf pose (or none) stops the rover (STOPPED_STALE)
 imu_timeout: 1.0                # s, an older IMU reading is ignored (no tilt check) with a warning
 
@@ -65,6 +66,7 @@ progress_min_distance: 0.3      # m
 recovery_distance: 0.8          # m, how far to back up
 recovery_speed: 0.2             # m/s, reversing speed
 max_tilt_deg: 20.0              # deg, IMU tilt above which the rover backs off the slope and marks it as an obstacle
+steep_arc_deg: 60.0             # deg, too steep: the virtual obstacle is an arc of +-this round the fall line nearest the heading (needs the IMU)
 goal_radius: 200.0              # m, goals farther than this from the rover are rejected
 goal_timeout: 1200.0            # s, default goal timeout (the action's timeout overrides it) -> TIMED_OUT
 give_up_path_factor: 4.0        # unreachable when the path driven exceeds factor x straight line + extra

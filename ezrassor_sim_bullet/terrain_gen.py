@@ -341,7 +341,7 @@ def world_course50(seed=0, cell_m=0.2, texture=True):
 
 
 def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_density=0.02,
-               undulation_m=0.35, undulation_lmin_m=2.0, start_clear_m=3.0, texture=True):
+               undulation_m=0.35, undulation_lmin_m=2.0, start_clear_m=3.0, goal_distance=None, texture=True):
     """Procedural lunar patch (square, size_m): undulation, power-law craters, boulders, start, goal.
 
     Undulation: undulation_m rms, wavelengths undulation_lmin_m .. size/2. The defaults give median slopes of
@@ -351,8 +351,10 @@ def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_d
     Craters: cumulative size-frequency N(>r) ~ r^-2 (equilibrium population) for r in [0.5, size/8] m,
     crater_density per m^2, depth/diameter 0.1-0.2, rim height 0.02-0.04 D. Boulders: N(>r) ~ r^-2.5 for
     r in [0.1, 0.7] m, boulder_density per m^2, partly buried. Nothing within start_clear_m of the start
-    (the centre) or the goal (15-25 m away in big worlds, seeded direction). Soil looseness map: seeded
-    patches, loose regolith in and around craters (more wheel slip there).
+    (the centre) or the goal (15-25 m away in big worlds, seeded direction). goal_distance (m): instead, start
+    and goal goal_distance apart on a line through the centre in a seeded direction, the start facing a seeded
+    heading (must fit: goal_distance / 2 <= size_m / 2 - 3). Soil looseness map: seeded patches, loose regolith in
+    and around craters (more wheel slip there).
     """
     rng = np.random.default_rng(seed)
     nx, ny, origin = _grid(size_m, size_m, cell_m)
@@ -363,6 +365,14 @@ def world_moon(seed=0, size_m=64.0, cell_m=0.25, crater_density=0.012, boulder_d
     dmax = max(min(25.0, size_m / 2 - 3.0), 2.0)
     dist = rng.uniform(min(15.0, 0.6 * dmax), dmax)
     goal = (float(dist * math.cos(ang)), float(dist * math.sin(ang)))
+    if goal_distance is not None:
+        half_d = 0.5 * float(goal_distance)
+        if not (0.0 < half_d <= size_m / 2 - 3.0):
+            raise ValueError(f"goal_distance {goal_distance} m does not fit a {size_m} m world "
+                             f"(at most {size_m - 6.0:.1f} m)")
+        c, s_ = math.cos(ang), math.sin(ang)
+        start = (float(-half_d * c), float(-half_d * s_), start[2])
+        goal = (float(half_d * c), float(half_d * s_))
     keep = np.array([start[:2], goal])
     area = size_m * size_m
     obstacles = []

@@ -99,6 +99,7 @@ class NavParams:
     recovery_distance: float = 0.8
     recovery_speed: float = 0.2
     max_tilt_deg: float = 20.0
+    steep_arc_deg: float = 60.0
     goal_radius: float = 200.0
     goal_timeout: float = 1200.0
     give_up_path_factor: float = 4.0
@@ -335,16 +336,25 @@ class WedgeBug:
             keep = t - self._virt_t <= p.virtual_obstacle_time
             self._virt, self._virt_t = self._virt[keep], self._virt_t[keep]
 
-    def _add_virtual_obstacle(self, pose, t, ahead):
-        """Mark a short wall across the heading, `ahead` m in front of base_link (a steep or stuck spot)."""
+    def _add_virtual_obstacle(self, pose, t, ahead, toward=None, span_deg=0.0):
+        """Mark a short wall across the heading, `ahead` m in front of base_link (a steep or stuck spot); with
+        `toward` (rad, base frame) and span_deg, a double arc of radius ahead and ahead + 0.4 round that
+        direction instead (the fall line of a slope that is too steep)."""
         x, y, yaw = pose
-        hw = self.p.corridor_half_width + 0.3
-        lat = np.linspace(-hw, hw, max(3, int(2 * hw / 0.1) + 1))
-        c, s = math.cos(yaw), math.sin(yaw)
-        px = x + c * ahead - s * lat
-        py = y + s * ahead + c * lat
-        self._virt = np.concatenate([self._virt, np.stack([px, py], axis=1)])
-        self._virt_t = np.concatenate([self._virt_t, np.full(len(lat), t)])
+        if toward is not None and span_deg > 0:
+            half = math.radians(span_deg)
+            pts = []
+            for rad in (ahead, ahead + 0.4):
+                a = yaw + toward + np.linspace(-half, half, max(3, int(2 * half * rad / 0.1) + 1))
+                pts.append(np.stack([x + rad * np.cos(a), y + rad * np.sin(a)], axis=1))
+            pts = np.concatenate(pts)
+        else:
+            hw = self.p.corridor_half_width + 0.3
+            lat = np.linspace(-hw, hw, max(3, int(2 * hw / 0.1) + 1))
+            c, s = math.cos(yaw), math.sin(yaw)
+            pts = np.stack([x + c * ahead - s * lat, y + s * ahead + c * lat], axis=1)
+        self._virt = np.concatenate([self._virt, pts])
+        self._virt_t = np.concatenate([self._virt_t, np.full(len(pts), t)])
 
     def local_points(self, pose):
         """All known obstacle points (memory + virtual) in the base frame."""
@@ -546,8 +556,9 @@ class WedgeBug:
         return self._cmd(v, w, state, msg, theta)
 
     # ------------------------------------------------------------------ main update
-    def update(self, t, pose, scan, tilt=None):
-        """One control step. pose (x, y, yaw) in the planning frame; scan a Scan or None; tilt rad or None."""
+    def update(self, t, pose, scan, tilt=None, downhill=None):
+        """One control step. pose (x, y, yaw) in the planning frame; scan a Scan or None; tilt rad or None;
+        downhill: bearing of the steepest descent in the base frame (rad, from the IMU) or None."""
         self._d = float("nan")
         self._bearing = float("nan")
         self._t = float(t)
@@ -609,7 +620,12 @@ class WedgeBug:
         # ---- tilt: back off a slope that is too steep
         if tilt is not None and math.isfinite(tilt) and tilt > math.radians(p.max_tilt_deg) \
                 and not (self.mode == _MANEUVER and self._maneuver["kind"] == "steep"):
-            self._add_virtual_obstacle(pose, self._t, ahead=0.9)
+            toward, span = None, 0.0
+            if downhill is not None and math.isfinite(downhill):
+                # the fall line nearest the heading: downhill when tipping forward or sideways, uphill when climbing
+                toward = float(wrap_angle(downhill if abs(wrap_angle(downhill)) <= math.pi / 2 else downhill + math.pi))
+                span = p.steep_arc_deg
+            self._add_virtual_obstacle(pose, self._t, ahead=0.9, toward=toward, span_deg=span)
             self._start_maneuver("steep", pose, TOO_STEEP,
                                  f"tilt {math.degrees(tilt):.1f} deg > {p.max_tilt_deg:.0f} deg: backing off",
                                  p.recovery_distance + 0.5)

@@ -6,19 +6,80 @@ the obstacle_detection node publishes it. Contacts between rover links and obsta
 PyBullet, and the rover's base is checked against every hole / crater footprint (a drop = base_link inside 70 %
 of a hole's radius)."""
 import math
+import os
 
 import numpy as np
+import yaml
 
+from ezrassor_autonomy import geometry as geo
 from ezrassor_autonomy.geometry import rotation_matrix
 from ezrassor_autonomy.obstacle_detection.core import ObstacleConfig, ObstacleDetector, level_pose
 from ezrassor_autonomy.planning.wedge_bug import TERMINAL_STATES, Scan, WedgeBug
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+# the wheel odometry twist covariance the simulator bridge publishes (config/sim.yaml wheel_odom_covariance 0.04 on
+# forward speed: slip on regolith is a bias, not white noise), non-holonomic vy = vz = 0, skid-steer yaw rate
+WHEEL_TWIST_VAR = np.diag([0.04, 1e-4, 1e-4, 1e3, 1e3, 0.01])
+
+
+class FusedOdometry:
+    """The stack's odometry without ROS: the EKF core (config/ekf.yaml: wheel odometry twist, visual odometry twist,
+    IMU orientation and rates) fed from the simulator's sensors, VO core (config/visual_odometry.yaml) on the
+    rendered RGB-D frames. pose() is (x, y, yaw) in the odom frame (spawn pose), as ekf_localization publishes."""
+
+    def __init__(self, T_base_optical=None):
+        from ezrassor_autonomy.odometry import ekf as E
+        from ezrassor_autonomy.odometry import visual_odometry as V
+        self.E = E
+        with open(os.path.join(ROOT, "config", "ekf.yaml")) as fh:
+            self.ekf = E.Ekf(E.EkfParams.from_dict(yaml.safe_load(fh)))
+        with open(os.path.join(ROOT, "config", "visual_odometry.yaml")) as fh:
+            vp = {k: v for k, v in yaml.safe_load(fh).items() if hasattr(V.VoParams(), k)}
+        self.V, self.vo_params, self.vo = V, V.VoParams.from_dict(vp), None
+        self.vo_ok = self.vo_frames = 0
+
+    def wheel(self, t, o):
+        E = self.E
+        self.ekf.process("odom0", E.OdomMeasurement(stamp=t, linear=np.array([o.v, 0.0, 0.0]),
+                                                    angular=np.array([0.0, 0.0, o.w]),
+                                                    twist_covariance=WHEEL_TWIST_VAR,
+                                                    pose_covariance=np.eye(6) * 1e6))
+
+    def imu(self, m):
+        E = self.E
+        self.ekf.process("imu0", E.ImuMeasurement(
+            stamp=m.stamp, orientation=m.orientation, orientation_covariance=m.orientation_covariance,
+            angular_velocity=m.angular_velocity, angular_velocity_covariance=m.angular_velocity_covariance,
+            linear_acceleration=m.linear_acceleration, linear_acceleration_covariance=m.linear_acceleration_covariance))
+
+    def frame(self, fr):
+        if self.vo is None:
+            self.vo = self.V.VisualOdometry(self.vo_params, fr.T_base_optical)
+        r = self.vo.process(fr.rgb, fr.depth, fr.K, fr.stamp)
+        self.vo_frames += 1
+        if r.ok:
+            self.vo_ok += 1
+            self.ekf.process("odom1", self.E.OdomMeasurement(
+                stamp=r.stamp, position=r.T_odom_base[:3, 3], orientation=geo.quat_from_matrix(r.T_odom_base[:3, :3]),
+                pose_covariance=r.pose_covariance, linear=r.twist[:3], angular=r.twist[3:],
+                twist_covariance=r.twist_covariance))
+
+    def pose(self, t):
+        E = self.E
+        if not self.ekf.initialised:
+            return (float("nan"),) * 3
+        self.ekf.predict_to(t)
+        return float(self.ekf.x[E.X]), float(self.ekf.x[E.Y]), float(self.ekf.x[E.YAW])
+
+
 def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320, 240), on_step=None,
-               sim_config=None, detector=None, pose_source="truth"):
-    """pose_source: "truth" (ground truth), "wheel_odometry" (the simulator's wheel odometry, drifts with slip)
-    or "wheel_imu" (dead reckoning: wheel forward speed integrated along the IMU's yaw, like an EKF fusing wheel
-    odometry with a 9-axis IMU); for the last two the goal is given to the planner in the odom frame."""
+               sim_config=None, detector=None, pose_source="truth", sensor_dt=0.05):
+    """pose_source: "truth" (ground truth), "wheel_odometry" (the simulator's wheel odometry, drifts with slip),
+    "wheel_imu" (dead reckoning: wheel forward speed integrated along the IMU's yaw) or "fused" (FusedOdometry:
+    the EKF core on wheel odometry, IMU and visual odometry, as the stack runs it); for all but "truth" the goal is
+    given to the planner in the odom frame. Sensors are read every sensor_dt, the camera and planner every
+    plan_dt."""
     from ezrassor_sim_bullet.world import SimConfig, Simulation
     cfg = SimConfig(renderer="egl", camera_width=camera[0], camera_height=camera[1], **(sim_config or {}))
     sim = Simulation(spec, cfg)
@@ -33,7 +94,8 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
         t0 = sim.time
         plan_goal = goal
         dr = None
-        if pose_source in ("wheel_odometry", "wheel_imu"):
+        fused = FusedOdometry() if pose_source == "fused" else None
+        if pose_source in ("wheel_odometry", "wheel_imu", "fused"):
             ox, oy, oyaw = sim.odom_origin
             dr = [0.0, 0.0, sim.read_wheel_odometry().distance]
             dx, dy = goal[0] - ox, goal[1] - oy
@@ -42,6 +104,8 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
         cmd = None
         while sim.time - t0 < max_time:
             frame = sim.render_rgbd()
+            if fused is not None:
+                fused.frame(frame)
             R_world_base = frame.T_world_optical[:3, :3] @ frame.T_base_optical[:3, :3].T
             T_level, cam_h, normal, _ = level_pose(R_world_base, frame.T_base_optical)
             if det is None:
@@ -53,7 +117,9 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             scan = Scan(angles, np.asarray(r.combined, float), r.range_max, r.range_min, mount)
             gt = sim.ground_truth()
             x, y = float(gt.position[0]), float(gt.position[1])
-            tilt = math.acos(max(-1.0, min(1.0, float(rotation_matrix(gt.quaternion)[2, 2]))))
+            R_gt = rotation_matrix(gt.quaternion)
+            tilt = math.acos(max(-1.0, min(1.0, float(R_gt[2, 2]))))
+            downhill = math.atan2(-float(R_gt[2, 1]), -float(R_gt[2, 0]))
             if pose_source == "wheel_odometry":
                 o = sim.read_wheel_odometry()
                 plan_pose = (o.x, o.y, o.yaw)
@@ -66,9 +132,11 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
                 step = math.copysign(step, o.v) if o.v < 0 else step
                 dr = [dr[0] + step * math.cos(yaw_o), dr[1] + step * math.sin(yaw_o), o.distance]
                 plan_pose = (dr[0], dr[1], yaw_o)
+            elif pose_source == "fused":
+                plan_pose = fused.pose(sim.time)
             else:
                 plan_pose = (x, y, gt.yaw)
-            cmd = planner.update(sim.time - t0, plan_pose, scan, tilt)
+            cmd = planner.update(sim.time - t0, plan_pose, scan, tilt, downhill=downhill)
             states.append(cmd.state)
             path.append((x, y))
             for h in holes:
@@ -78,8 +146,15 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             if cmd.state in TERMINAL_STATES:
                 break
             sim.set_cmd_vel(cmd.v, cmd.w)
-            sim.step(plan_dt)
-            contacts += bool(sim.body_contacts_with_obstacles())
+            if fused is None:
+                sim.step(plan_dt)
+                contacts += bool(sim.body_contacts_with_obstacles())
+            else:
+                for _ in range(max(1, int(round(plan_dt / sensor_dt)))):
+                    sim.step(sensor_dt)
+                    contacts += bool(sim.body_contacts_with_obstacles())
+                    fused.wheel(sim.time, sim.read_wheel_odometry())
+                    fused.imu(sim.read_imu())
         sim.set_cmd_vel(0.0, 0.0)
         sim.step(1.0)
         gt = sim.ground_truth()
@@ -87,6 +162,8 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
         return dict(state=cmd.state, message=cmd.message, time=sim.time - t0, contacts=contacts,
                     hole_margin=min_hole_margin, final=final,
                     true_distance=math.hypot(goal[0] - final[0], goal[1] - final[1]),
-                    path_length=planner.path_length, states=states, path=np.array(path))
+                    path_length=planner.path_length, states=states, path=np.array(path),
+                    odom_final=None if fused is None else fused.pose(sim.time),
+                    vo_ok_fraction=None if fused is None else fused.vo_ok / max(fused.vo_frames, 1))
     finally:
         sim.close()

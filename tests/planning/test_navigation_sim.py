@@ -83,3 +83,19 @@ def test_course50_boulder_and_crater():
     res = run_in_sim(spec, spec.goal, max_time=300.0, camera=CAMERA, detector=DETECTOR)
     assert_reached(res, spec.goal)
     assert res["path_length"] < 1.3 * 50.0
+
+
+@pytest.mark.slow
+def test_procedural_moon_world_with_fused_odometry():
+    """50 m across a procedural lunar world (craters, boulders, loose soil) with the pose from the stack's fused
+    odometry (EKF core on wheel odometry, IMU and visual odometry), never ground truth: the navigator arrives,
+    the true rover is within the odometry's drift of the goal, no rock touched, no crater entered."""
+    spec = make_world("moon", seed=2, size_m=60.0, goal_distance=50.0, undulation_m=0.2, undulation_lmin_m=4.0,
+                      texture=True)
+    assert len(spec.obstacles_of("crater")) > 20 and len(spec.obstacles_of("boulder")) > 20
+    res = run_in_sim(spec, spec.goal, max_time=400.0, camera=CAMERA, detector=DETECTOR, pose_source="fused")
+    assert res["state"] == wb.REACHED, res["message"]
+    assert res["true_distance"] <= 0.5 + 0.03 * 50.0, res["final"]      # arrival tolerance + 3 % drift
+    assert res["contacts"] == 0
+    assert res["hole_margin"] > 0.0
+    assert res["vo_ok_fraction"] > 0.8

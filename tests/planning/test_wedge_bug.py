@@ -258,3 +258,15 @@ def test_seen_grid_is_bounded_and_scrolls_with_the_rover():
     assert planner._seen.shape == (n, n)
     ix, iy, ok = planner._grid_index(149.0, 0.0)
     assert ok
+
+
+def test_too_steep_marks_an_arc_round_the_fall_line_nearest_the_heading():
+    scan = Scan(np.linspace(-0.6, 0.6, 40), np.full(40, np.inf), 4.0)
+    for downhill, expect in ((math.pi / 2, math.pi / 2), (0.3, 0.3), (math.pi, 0.0)):   # side, ahead, climbing
+        p = WedgeBug()
+        p.set_goal((10.0, 0.0), t=0.0)
+        cmd = p.update(0.0, (0.0, 0.0, 0.0), scan, tilt=math.radians(25.0), downhill=downhill)
+        assert cmd.state == wb.TOO_STEEP
+        b = np.arctan2(p._virt[:, 1], p._virt[:, 0])
+        assert abs(float(np.angle(np.mean(np.exp(1j * b)))) - expect) < 0.05
+        assert np.ptp(b) == pytest.approx(math.radians(2 * NavParams().steep_arc_deg), abs=0.05)

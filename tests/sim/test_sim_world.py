@@ -57,6 +57,17 @@ def test_moon_deterministic_per_seed():
     assert floor < big.z - 0.5 * big.depth and rim > floor + 0.5 * big.depth
 
 
+def test_moon_goal_distance_places_start_and_goal_apart_and_clear():
+    spec = make_world("moon", seed=7, size_m=60.0, goal_distance=50.0, texture=False)
+    (sx, sy, _), (gx, gy) = spec.start, spec.goal
+    assert math.hypot(gx - sx, gy - sy) == pytest.approx(50.0)
+    assert max(abs(sx), abs(sy), abs(gx), abs(gy)) <= 30.0 - 3.0 + 1e-9
+    for o in spec.obstacles:        # nothing on the start or the goal
+        assert min(math.hypot(o.x - sx, o.y - sy), math.hypot(o.x - gx, o.y - gy)) > o.radius
+    with pytest.raises(ValueError, match="does not fit"):
+        make_world("moon", seed=7, size_m=40.0, goal_distance=50.0, texture=False)
+
+
 def test_rest_pose_and_imu_on_flat():
     with Simulation(make_world("flat", seed=0), SimConfig(renderer="tiny")) as sim:
         sim.step(1.0)
