@@ -22,6 +22,9 @@ beam_count: 320              # beams over the HFOV (0 = image width, the origina
 pixel_stride: 1              # use every n-th row and column of the depth image (1 = all)
 row_stride: 1                # additionally only every n-th row (2 halves the cost; see bench for the effect)
 scan_time: 0.0333333         # s: LaserScan scan_time (1/30, the camera rate)
+min_valid_fraction: 0.02     # a frame with fewer usable returns (fraction of the examined pixels) is blind: all-NaN
+                             #   scans (no data, the navigator stops). 160x120 sim views: random poses on moon / course50 23-83 %,
+                             #   pitched up 34 deg (mostly sky, e.g. climbing a crest) 12-14 %
 # node
 base_frame: base_link        # rover body frame (tf base_link <- camera optical frame gives the mount)
 odom_frame: odom             # attitude_source tf: odom <- base_link gives roll and pitch

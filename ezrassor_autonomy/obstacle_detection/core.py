@@ -34,6 +34,9 @@ Pipeline (all numpy, vectorised over the whole image):
       vanish_max_gap behind the beam's last return before it (the rim), and no return farther along the beam.
    The range is the ground distance of the last return before the gap (the near rim).
 6. combined = element-wise minimum. +inf means no obstacle within range (REP 117), also for beams with no data.
+7. Blind frames: when fewer than min_valid_fraction of the examined pixels give a usable return (all NaN, a covered
+   or failed camera, a view of the sky), all three scans are NaN (LaserScan: no data) and ObstacleScan.blind is set,
+   so that a consumer holds still instead of reading "nothing in range" (the navigator treats it as stale).
 """
 import math
 from dataclasses import dataclass, field, fields
@@ -66,6 +69,7 @@ class ObstacleConfig:
     pixel_stride: int = 1                # use every n-th row and column (1 = full image)
     row_stride: int = 1                  # additionally use only every n-th row (columns keep beam coverage)
     scan_time: float = 1.0 / 30.0        # s, LaserScan scan_time
+    min_valid_fraction: float = 0.02     # below this fraction of examined pixels with a usable return: blind (NaN)
 
     @classmethod
     def from_dict(cls, params):
@@ -93,6 +97,8 @@ class ObstacleConfig:
         if (int(self.neighbour_cells) < 1 or int(self.pixel_stride) < 1 or int(self.row_stride) < 1
                 or int(self.beam_count) < 0):
             raise ValueError("neighbour_cells, pixel_stride and row_stride must be >= 1, beam_count >= 0")
+        if not 0.0 <= self.min_valid_fraction < 1.0:
+            raise ValueError(f"min_valid_fraction must be in [0, 1), got {self.min_valid_fraction}")
         if self.range_max / self.distance_resolution > 5000:
             raise ValueError("range_max / distance_resolution too large (> 5000 cells per beam)")
 
@@ -126,7 +132,8 @@ def scan_layout_from_intrinsics(K, width, beam_count=0):
 
 @dataclass
 class ObstacleScan:
-    """Result of one frame: three range arrays (float32, +inf = nothing within range) plus diagnostics."""
+    """Result of one frame: three range arrays (float32, +inf = nothing within range, all NaN = blind frame, no data)
+    plus diagnostics."""
     hike: np.ndarray          # negative obstacles (holes, drop-offs)
     slope: np.ndarray         # positive obstacles (steep rises)
     combined: np.ndarray
@@ -136,6 +143,7 @@ class ObstacleScan:
     n_valid: int              # pixels with a usable return
     n_used: int               # of those, inside the scan span and range limits
     warnings: list = field(default_factory=list)
+    blind: bool = False       # too few usable returns (min_valid_fraction): every range is NaN
 
     @property
     def empty(self):
@@ -290,11 +298,14 @@ class ObstacleDetector:
             use = valid & (beam >= 0) & (beam < nb) & (d >= cfg.range_min) & (d < cfg.range_max)
         n_valid, n_used = int(np.count_nonzero(valid)), int(np.count_nonzero(use))
         inf = np.full(nb, np.inf, dtype=np.float32)
-        if n_used == 0:
-            warnings.append("no usable depth returns in this frame (all NaN/inf/zero or out of range): "
-                            "publishing an all-inf scan")
-            return ObstacleScan(inf, inf.copy(), inf.copy(), lay, cfg.range_min, cfg.range_max,
-                                n_valid, 0, warnings)
+        n_px = int(np.size(valid))
+        if n_used == 0 or n_used < cfg.min_valid_fraction * n_px:
+            warnings.append(f"blind frame: {n_used} of {n_px} pixels ({100.0 * n_used / max(n_px, 1):.1f} %) have a "
+                            f"usable depth return (< min_valid_fraction {cfg.min_valid_fraction}): publishing an "
+                            "all-NaN (no data) scan")
+            nan = np.full(nb, np.nan, dtype=np.float32)
+            return ObstacleScan(nan, nan.copy(), nan.copy(), lay, cfg.range_min, cfg.range_max,
+                                n_valid, n_used, warnings, blind=True)
         # Counting sort: cell id = beam * nd + distance cell, so sorted cell ids are "group by beam, sort by
         # distance". Unused pixels go to a dump cell past the end.
         with np.errstate(invalid="ignore", over="ignore"):       # garbage in unused pixels is masked out

@@ -8,7 +8,9 @@ tf          base_link <- camera optical frame (the mount); odom <- base_link if 
 Publishes   obstacle_detection/combined, obstacle_detection/hike (holes), obstacle_detection/slope (steep rises)
             as LaserScans in ~output_frame: a gravity-levelled frame at the camera (x = rover heading projected on
             the horizontal, z up), broadcast on tf as base_link -> ~output_frame with the image stamp, so rviz
-            draws the scan where it belongs. +inf = no obstacle within range (REP 117).
+            draws the scan where it belongs. +inf = no obstacle within range (REP 117). A blind frame (fewer than
+            ~min_valid_fraction of the pixels with a usable return, e.g. all NaN) gives all-NaN scans (no data)
+            and a rate-limited warning, so that the navigator stops instead of reading free space.
 """
 import threading
 
@@ -181,7 +183,9 @@ class ObstacleDetectionNode:
         except ValueError as exc:
             self.warn(f"dropping frame: {exc}")
             return
-        for text in scan.warnings:
+        if scan.blind:                         # own call site: its rate limit is not shared with other warnings
+            rospy.logwarn_throttle(self.warn_period, f"{NODE}: {scan.warnings[0] if scan.warnings else 'blind'}")
+        for text in scan.warnings[1 if scan.blind else 0:]:
             self.warn(text)
         stamp = header.stamp
         if self.publish_level_tf:

@@ -156,14 +156,47 @@ def test_bad_depth_values_are_handled():
     for bad in (np.full((H, W), np.nan, np.float32), np.zeros((H, W), np.float32),
                 np.full((H, W), np.inf, np.float32), np.full((H, W), -1.0, np.float32)):
         r = det.process(bad, T)
-        assert r.empty and r.warnings
-        assert np.all(np.isposinf(r.combined)) and r.combined.shape == (det.layout.count,)
+        assert r.empty and r.blind and r.warnings
+        # no data is NaN (LaserScan convention), never +inf ("nothing in range"): the navigator must not drive on it
+        for ranges in (r.combined, r.hike, r.slope):
+            assert np.all(np.isnan(ranges)) and ranges.shape == (det.layout.count,)
     with pytest.raises(ValueError):
         det.process(np.zeros((10, 10), np.float32), T)
     with pytest.raises(ValueError):
         det.process(scene.render(), np.full((4, 4), np.nan))
     with pytest.raises(ValueError):
         det.process(np.zeros((H, W), np.int32), T)
+
+
+def test_blind_frame_threshold():
+    """Fewer usable pixels than min_valid_fraction: blind (all NaN); just above it: a normal scan."""
+    scene = Scene(boxes=[(2.5, 3.1, -0.3, 0.3, 0.0, 0.6)])
+    det = ObstacleDetector(K, W, H, ObstacleConfig(**CFG, min_valid_fraction=0.02))
+    T = scene.T_level_camera()
+    full = det.process(scene.render(), T)
+    assert not full.blind and not np.any(np.isnan(full.combined))
+    rng = np.random.default_rng(2)
+    for keep, blind in ((0.01, True), (0.5, False)):
+        depth = scene.render()
+        usable = np.flatnonzero(np.isfinite(depth) & (depth > 0))
+        drop = rng.choice(usable, size=int(round(usable.size * (1 - keep))), replace=False)
+        depth.flat[drop] = np.nan
+        r = det.process(depth, T)
+        frac = r.n_used / depth.size
+        assert r.blind == blind, (keep, frac)
+        assert r.blind == (frac < 0.02)
+        if blind:
+            assert np.all(np.isnan(r.combined)) and r.warnings and "blind" in r.warnings[0]
+        else:
+            assert not np.any(np.isnan(r.combined))
+    # threshold 0: only a frame without any usable return is blind
+    det0 = ObstacleDetector(K, W, H, ObstacleConfig(**CFG, min_valid_fraction=0.0))
+    depth = np.full((H, W), np.nan, np.float32)
+    depth[H - 1, W // 2] = scene.render()[H - 1, W // 2]
+    assert not det0.process(depth, T).blind
+    assert det0.process(np.full((H, W), np.nan, np.float32), T).blind
+    with pytest.raises(ValueError):
+        ObstacleConfig(min_valid_fraction=1.0).validate()
 
 
 def test_uint16_millimetres_and_point_cloud_input_agree():

@@ -138,7 +138,11 @@ def _T_level_camera():
 
 
 def _scan_ok(s):
-    return all(not np.any(np.isnan(r)) and np.all(r > 0) for r in (s.combined, s.hike, s.slope))
+    """Positive ranges (+inf = nothing in range), or a blind frame: every range NaN (no data) and flagged."""
+    arrays = (s.combined, s.hike, s.slope)
+    if s.blind:
+        return all(np.all(np.isnan(r)) for r in arrays)
+    return all(not np.any(np.isnan(r)) and np.all(r > 0) for r in arrays)
 
 
 _DETECTOR = None

@@ -133,13 +133,14 @@ class ObstacleNode(unittest.TestCase):
         pitch = math.asin(max(-1.0, min(1.0, 2 * (q.w * q.y - q.z * q.x))))
         self.assertAlmostEqual(pitch, -math.radians(10.0), places=3)
 
-    def test_3_all_nan_frame_gives_all_inf(self):
+    def test_3_all_nan_frame_gives_all_nan(self):
         if self.mode == "cloud":
             self.skipTest("input-independent; covered by the depth run")
         stamps = self.play(np.full((H, W), np.nan, np.float32), n=3)
         got = self.scans_for("combined", stamps)
         self.assertTrue(got, "an all-NaN frame must still publish a scan")
-        self.assertTrue(np.all(np.isposinf(np.asarray(got[-1].ranges))))
+        # a blind frame is "no data" (NaN, LaserScan convention), never +inf "nothing in range"
+        self.assertTrue(np.all(np.isnan(np.asarray(got[-1].ranges))))
 
     def test_4_stale_frames_are_dropped(self):
         if self.mode == "cloud":
