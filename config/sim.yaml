@@ -33,6 +33,8 @@ publish_odom_tf: false      # publish odom -> base_link from wheel odometry (off
 cmd_timeout: 0.5            # s: wheels brake when the last cmd_vel is older (sim time)
 max_linear_speed: 1.0       # m/s cmd_vel clip (original diff_drive_controller limit)
 max_linear_accel: 1.0       # m/s^2 ramp
+max_linear_decel: 1.5       # m/s^2 braking ramp (a stop or slower command), about the wheel friction limit: the
+                            #   body cannot stop faster than 0.9 x 1.62 m/s^2 lunar g = 1.46 m/s^2 (measured 0.31 s from 0.39 m/s)
 max_angular_speed: 2.0      # rad/s cmd_vel clip
 max_angular_accel: 3.0      # rad/s^2 ramp
 yaw_rate_kp: 1.0            # base controller yaw-rate loop on the gyro (skid steering); 0 and 0 = open loop

@@ -36,7 +36,8 @@ from ezrassor_sim_bullet.world import SimConfig, Simulation
 # SimConfig fields a user may set from the parameter server (same names)
 _SIM_KEYS = ("camera_width", "camera_height", "camera_hfov_deg", "camera_near", "camera_far", "renderer",
              "depth_noise_std", "black_sky", "solver_iterations", "gravity", "wheel_friction", "wheel_anisotropy",
-             "max_wheel_torque", "max_linear_speed", "max_linear_accel", "max_angular_speed", "max_angular_accel",
+             "max_wheel_torque", "max_linear_speed", "max_linear_accel", "max_linear_decel",
+             "max_angular_speed", "max_angular_accel",
              "cmd_timeout", "yaw_rate_kp", "yaw_rate_ki", "slip_enabled", "arm_start", "imu_noise_std",
              "imu_orientation_noise_std", "seed", "gui")
 

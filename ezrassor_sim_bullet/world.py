@@ -45,6 +45,7 @@ class SimConfig:
     max_wheel_torque: float = 10.0   # N*m per wheel
     max_linear_speed: float = 1.0    # m/s (diff_drive_controller limits of the original)
     max_linear_accel: float = 1.0    # m/s^2
+    max_linear_decel: float = 0.0    # m/s^2 braking ramp (command nearer zero, same sign); 0 = max_linear_accel
     max_angular_speed: float = 2.0   # rad/s
     max_angular_accel: float = 3.0   # rad/s^2
     cmd_timeout: float = 0.5         # s: wheels brake when the last cmd_vel is older
@@ -248,7 +249,8 @@ class Simulation:
         fresh = (self.time - self._cmd_time) <= c.cmd_timeout
         v_t, w_t = self._cmd if fresh else (0.0, 0.0)
         v, w = self._ramped
-        dv, dw = c.max_linear_accel * dt, c.max_angular_accel * dt
+        braking = c.max_linear_decel > 0 and v_t * v >= 0.0 and abs(v_t) < abs(v)
+        dv, dw = (c.max_linear_decel if braking else c.max_linear_accel) * dt, c.max_angular_accel * dt
         v += min(max(v_t - v, -dv), dv)
         w += min(max(w_t - w, -dw), dw)
         self._ramped = [v, w]

@@ -9,8 +9,16 @@ tf          ~planning_frame (map with absolute localization, odom otherwise) -> 
             ~base_frame -> the scan's frame for the sensor mount; goal frame -> ~planning_frame for goals
 Publishes   cmd_vel (geometry_msgs/Twist) while a goal is active (zeros when holding still, one zero at the end),
             navigation/status (ezrassor_autonomy/NavigationStatus) at ~rate.
-Bad input: a NaN/inf or too-far goal is rejected with a clear message; no scan, a stale scan or pose, or a missing
-tf hold the rover still (STOPPED_STALE, rate-limited warning). Nothing here raises out of a callback.
+Bad input: a NaN/inf or too-far goal is rejected with a clear message; no scan, a stale scan or pose, a "blind" scan
+(at least ~blind_nan_fraction of its beams NaN = no data, obstacle_detection's answer to a frame without returns) or a
+missing tf hold the rover still (STOPPED_STALE, rate-limited warning); it drives on when fresh, valid data returns.
+Nothing here raises out of a callback.
+Stop latency: besides the ~rate control loop, a ~stale_check_rate watchdog zeroes cmd_vel as soon as the scan
+passes scan_timeout (or a blind scan arrives), so the loop period does not add to the stop time. Ages are in ROS time
+(sim time under use_sim_time): now - the scan's header stamp (the depth image's capture time).
+Time jumping backwards (a bag loop, a simulator restart; now more than ~time_jump_tolerance before the last step):
+scans, IMU, tf buffer and mounts are dropped and the planner is rebuilt (memory cleared); an active goal restarts
+on the new time line.
 """
 import math
 import threading
@@ -46,8 +54,15 @@ class NavigationNode:
         self.pose_timeout = float(p("pose_timeout", 0.5))
         self.imu_timeout = float(p("imu_timeout", 1.0))
         self.warn_period = float(p("warn_period", 5.0))
+        self.blind_nan_fraction = float(p("blind_nan_fraction", 0.9))
+        self.stale_check_rate = float(p("stale_check_rate", 50.0))
+        self.time_jump_tolerance = float(p("time_jump_tolerance", 1.0))
+        self.state_log_period = float(p("state_log_period", 60.0))
         self.lock = threading.RLock()
-        self.scan = None            # (Scan without sensor pose, frame_id, stamp)
+        self.scan = None            # (Scan without sensor pose, frame_id, stamp, NaN fraction of the beams)
+        self.last_cmd_moving = False  # the last published command was not zero
+        self.last_step_t = None
+        self.goal_args = None       # ((x, y) in planning_frame, tolerance, timeout) of the last started goal
         self.imu = None             # (tilt rad, stamp)
         self.mounts = {}            # frame_id -> (x, y, yaw) in base_frame
         self.active = None          # "action" | "simple" | None
@@ -65,6 +80,9 @@ class NavigationNode:
         self.server.register_goal_callback(self.on_action_goal)
         self.server.register_preempt_callback(self.on_preempt)
         self.server.start()
+        if self.stale_check_rate > 0:
+            self.watchdog = rospy.Timer(rospy.Duration(1.0 / self.stale_check_rate), self.check_stale,
+                                        reset=True)
         rospy.loginfo(f"{NODE}: planning in {self.planning_frame}, corridor half width "
                       f"{self.params.corridor_half_width:.3f} m, threshold {self.params.obstacle_threshold} m")
 
@@ -80,8 +98,11 @@ class NavigationNode:
                 return
             scan = wb.Scan(angles, ranges, float(msg.range_max), float(msg.range_min))
             stamp = msg.header.stamp if msg.header.stamp.to_sec() > 0 else rospy.Time.now()
+            nan_frac = float(np.count_nonzero(np.isnan(ranges))) / len(ranges)
             with self.lock:
-                self.scan = (scan, msg.header.frame_id.lstrip("/"), stamp)
+                self.scan = (scan, msg.header.frame_id.lstrip("/"), stamp, nan_frac)
+                if nan_frac >= self.blind_nan_fraction and self.last_cmd_moving:
+                    self.publish_zero()             # blind: stop now, step() reports STOPPED_STALE
         except Exception as exc:  # never raise out of a callback
             self.warn(f"ignoring an obstacle scan: {exc}")
 
@@ -93,11 +114,59 @@ class NavigationNode:
                 return
             r = rotation_matrix(d["orientation"])
             tilt = math.acos(max(-1.0, min(1.0, float(r[2, 2]))))
+            downhill = math.atan2(-float(r[2, 1]), -float(r[2, 0]))     # gravity's horizontal part in base_link
             stamp = msg.header.stamp if msg.header.stamp.to_sec() > 0 else rospy.Time.now()
             with self.lock:
-                self.imu = (tilt, stamp)
+                self.imu = (tilt, stamp, downhill)
         except Exception as exc:
             self.warn(f"ignoring an IMU message: {exc}")
+
+    def scan_problem(self, now):
+        """Why the latest scan cannot be used (stale, blind, none), or "" when it can."""
+        if self.scan is None:
+            return "no obstacle scan yet"
+        _s, _frame, stamp, nan_frac = self.scan
+        age = (now - stamp).to_sec()
+        if age > self.scan_timeout:
+            return f"obstacle scan is stale ({age:.2f} s old > scan_timeout {self.scan_timeout})"
+        if age < -max(self.scan_timeout, 0.05):
+            return f"obstacle scan is stamped {-age:.2f} s in the future (clock jumped back?)"
+        if nan_frac >= self.blind_nan_fraction:
+            return (f"obstacle scan is blind ({100 * nan_frac:.0f} % of beams NaN = no depth data, "
+                    f">= blind_nan_fraction {self.blind_nan_fraction})")
+        return ""
+
+    def check_stale(self, _event):
+        """Watchdog: zero cmd_vel the moment the scan goes stale, without waiting for the control loop."""
+        try:
+            with self.lock:
+                if self.active is None or not self.last_cmd_moving:
+                    return
+                why = self.scan_problem(rospy.Time.now())
+                if why:
+                    self.publish_zero()
+                    self.warn(f"holding still: {why}")
+        except Exception as exc:  # never raise out of a timer
+            rospy.logerr_throttle(self.warn_period, f"{NODE}: stale check failed: {exc!r}")
+
+    def time_jumped_back(self, t):
+        """Drop everything stamped on the old time line and restart the planner (and an active goal)."""
+        rospy.logwarn(f"{NODE}: ROS time jumped back {self.last_step_t - t:.2f} s: clearing scans, IMU, tf and "
+                      "the planner's memory" + ("; restarting the goal" if self.active else ""))
+        self.scan = None
+        self.imu = None
+        self.mounts = {}
+        self.tf_buffer.clear()
+        self.planner = wb.WedgeBug(self.params)
+        if self.active is not None and self.goal_args is not None:
+            (gx, gy), tol, tmo = self.goal_args
+            try:
+                self.planner.set_goal((gx, gy), t=t, tolerance=tol, timeout=tmo)
+            except ValueError as exc:
+                rospy.logerr(f"{NODE}: cannot restart the goal after the time jump: {exc}")
+                if self.active == "action":
+                    self.finish_action(wb.UNREACHABLE, f"goal lost after a time jump: {exc}")
+                self.active = None
 
     def lookup_pose(self):
         """(x, y, yaw) of base_frame in planning_frame, or (None, reason)."""
@@ -108,6 +177,8 @@ class NavigationNode:
         age = (rospy.Time.now() - tr.header.stamp).to_sec()
         if tr.header.stamp.to_sec() > 0 and age > self.pose_timeout:
             return None, f"pose is stale ({age:.2f} s old > pose_timeout {self.pose_timeout})"
+        if tr.header.stamp.to_sec() > 0 and age < -max(self.pose_timeout, 0.05):
+            return None, f"pose is stamped {-age:.2f} s in the future (clock jumped back?)"
         t, q = tr.transform.translation, tr.transform.rotation
         vals = (t.x, t.y, q.x, q.y, q.z, q.w)
         if not all(math.isfinite(v) for v in vals):
@@ -157,6 +228,7 @@ class NavigationNode:
         except ValueError as exc:
             return str(exc)
         self.goal_xy = (gx, gy)
+        self.goal_args = ((gx, gy), tolerance, timeout)
         return None
 
     def on_simple_goal(self, msg):
@@ -200,7 +272,7 @@ class NavigationNode:
     def finish_action(self, state, message):
         if not self.server.is_active():
             return
-        d = self.planner._d if self.planner._d == self.planner._d else float("nan")
+        d = getattr(self.planner, "_d", float("nan"))      # not set before the planner's first update
         res = NavigateToGoalResult(outcome=OUTCOME.get(state, NavigateToGoalResult.UNREACHABLE), final_distance=d,
                                    path_length=self.planner.path_length, message=message)
         if state == wb.REACHED:
@@ -212,33 +284,35 @@ class NavigationNode:
 
     # ------------------------------------------------------------------ loop
     def publish_zero(self):
+        self.last_cmd_moving = False
         self.cmd_pub.publish(Twist())
 
     def step(self):
         with self.lock:
             now = rospy.Time.now()
             t = now.to_sec()
+            if self.last_step_t is not None and t < self.last_step_t - self.time_jump_tolerance:
+                self.time_jumped_back(t)
+            self.last_step_t = t
             if self.active is None:
                 self.publish_status(self.planner.state if self.planner.goal is not None else wb.IDLE,
                                     self.goal_msg or self.planner.message)
                 return
             pose, why = self.lookup_pose()
             scan = None
-            if self.scan is None:
-                why = why or "no obstacle scan yet"
+            problem = self.scan_problem(now)
+            if problem:
+                why = why or problem
             else:
-                s, frame, stamp = self.scan
-                age = (now - stamp).to_sec()
+                s, frame, _stamp, _nan = self.scan
                 mount = self.mount(frame)
-                if age > self.scan_timeout:
-                    why = why or f"obstacle scan is stale ({age:.2f} s old > scan_timeout {self.scan_timeout})"
-                elif mount is None:
+                if mount is None:
                     why = why or f"no tf {self.base_frame} -> {frame} (the scan's frame)"
                 else:
                     scan = wb.Scan(s.angles, s.ranges, s.range_max, s.range_min, mount)
-            tilt = None
+            tilt = downhill = None
             if self.imu is not None and (now - self.imu[1]).to_sec() <= self.imu_timeout:
-                tilt = self.imu[0]
+                tilt, downhill = self.imu[0], self.imu[2]
             elif self.imu is not None:
                 self.warn("IMU is stale: no tilt check")
             if pose is None or scan is None:
@@ -247,7 +321,9 @@ class NavigationNode:
                 self.publish_status(wb.STOPPED_STALE, f"holding still: {why}", pose)
                 self.feedback(wb.STOPPED_STALE)
                 return
-            cmd = self.planner.update(t, pose, scan, tilt)
+            cmd = self.planner.update(t, pose, scan, tilt, downhill=downhill)
+            if self.state_log_period > 0:
+                rospy.loginfo_throttle(self.state_log_period, f"{NODE}: planner state sizes: {self.planner_sizes()}")
             if cmd.terminal:
                 self.publish_zero()
                 rospy.loginfo(f"{NODE}: {cmd.state_name}: {cmd.message}")
@@ -261,13 +337,24 @@ class NavigationNode:
             tw = Twist()
             tw.linear.x = cmd.v
             tw.angular.z = cmd.w
+            self.last_cmd_moving = bool(cmd.v != 0.0 or cmd.w != 0.0)
             self.cmd_pub.publish(tw)
             self.publish_status(cmd.state, cmd.message, pose, cmd)
             self.feedback(cmd.state)
 
+    def planner_sizes(self):
+        """Sizes of the planner's arrays and lists (soak diagnostics: does anything grow with distance?)."""
+        out = []
+        for name, value in sorted(vars(self.planner).items()):
+            if isinstance(value, np.ndarray):
+                out.append(f"{name} {value.shape} {value.nbytes // 1024} KiB")
+            elif isinstance(value, (list, dict, set, tuple)) and len(value) > 2:
+                out.append(f"{name} len {len(value)}")
+        return ", ".join(out)
+
     def feedback(self, state):
         if self.active == "action" and self.server.is_active():
-            d = self.planner._d
+            d = getattr(self.planner, "_d", float("nan"))  # not set before the planner's first update
             self.server.publish_feedback(NavigateToGoalFeedback(state=state, distance_remaining=d))
 
     def publish_status(self, state, message, pose=None, cmd=None):
@@ -291,7 +378,7 @@ class NavigationNode:
         self.status_pub.publish(st)
 
     def spin(self):
-        rate = rospy.Rate(self.rate)
+        rate = rospy.Rate(self.rate, reset=True)   # reset: a backwards time jump restarts the rate, no exception
         while not rospy.is_shutdown():
             try:
                 self.step()

@@ -5,6 +5,8 @@ Outputs: cmd_vel (Twist), {front,back}_{arm,drum}_instructions (Float32) at ~rat
 cmd_source (std_msgs/String, latched, on change): manual | auto | none.
 Params (private, config/teleop.yaml `cmd_switch:`): rate, timeout, manual_hold.
 """
+import threading
+
 import rospy
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Float32, String
@@ -33,12 +35,15 @@ class SwitchNode:
         self.act = {a: rospy.Publisher(f"{a}_instructions", Float32, queue_size=10) for a in ACTUATORS}
         self.source_pub = rospy.Publisher("cmd_source", String, queue_size=1, latch=True)
         self.last_source = None
+        self.last_wheels = None
+        self.lock = threading.Lock()
         for src in (MANUAL, AUTO):
             rospy.Subscriber(f"{src}/cmd_vel", Twist, self.on_input, (src, "wheels", twist_tuple), queue_size=10)
             for a in ACTUATORS:
                 rospy.Subscriber(f"{src}/{a}_instructions", Float32, self.on_input, (src, a, lambda m: m.data),
                                  queue_size=10)
-        self.timer = rospy.Timer(rospy.Duration(1.0 / max(rate, 1.0)), self.tick)
+        # reset: a backwards time jump (bag loop) restarts the timer instead of killing its thread
+        self.timer = rospy.Timer(rospy.Duration(1.0 / max(rate, 1.0)), self.tick, reset=True)
         self.tick(None)
 
     def on_input(self, msg, args):
@@ -46,9 +51,17 @@ class SwitchNode:
         err = self.switch.offer(src, channel, conv(msg), rospy.get_time())
         if err:
             rospy.logwarn_throttle(5.0, f"cmd_switch: {err}")
+        elif channel == "wheels" and self.last_wheels is not None and any(self.last_wheels) \
+                and not any(twist_tuple(msg)):
+            self.tick(None)           # a stop goes out at once, not at the next tick (stop latency)
 
     def tick(self, _event):
+        with self.lock:
+            self._tick()
+
+    def _tick(self):
         src, out = self.switch.output(rospy.get_time())
+        self.last_wheels = tuple(out["wheels"])
         self.wheel.publish(tuple_twist(out["wheels"]))
         for a in ACTUATORS:
             self.act[a].publish(Float32(out[a]))

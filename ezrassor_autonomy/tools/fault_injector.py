@@ -57,9 +57,11 @@ class FaultRelay:
         self.frozen = None
         self.pending = collections.deque()
         self.counts = collections.Counter()
+        self.last_sent_time = None      # ROS time the last message went out
+        self.last_sent_stamp = None     # its header stamp (seconds), if it has a header
         self.pub = rospy.Publisher(out_topic, msg_class, queue_size=max(queue_size, 20))
         self.sub = rospy.Subscriber(in_topic, msg_class, self._on_msg, queue_size=queue_size, buff_size=buff_size)
-        self.timer = rospy.Timer(rospy.Duration(0.01), self._flush_delayed)
+        self.timer = rospy.Timer(rospy.Duration(0.01), self._flush_delayed, reset=True)  # survives time jumps
 
     def set_mode(self, mode, value=None):
         """mode in MODES; value: delay seconds for "delay", copies for "flood"."""
@@ -100,8 +102,14 @@ class FaultRelay:
             else:
                 out, n = msg, 1
         for _ in range(n):
-            self.pub.publish(out)
-            self.counts["sent"] += 1
+            self._send(out)
+
+    def _send(self, msg):
+        self.pub.publish(msg)
+        self.counts["sent"] += 1
+        self.last_sent_time = rospy.get_time()
+        header = getattr(msg, "header", None)
+        self.last_sent_stamp = header.stamp.to_sec() if header is not None else None
 
     def _flush_delayed(self, _event):
         now = rospy.get_time()
@@ -110,8 +118,7 @@ class FaultRelay:
             while self.pending and (self.mode != "delay" or now - self.pending[0][0] >= self.delay_s):
                 out.append(self.pending.popleft()[1])
         for msg in out:
-            self.pub.publish(msg)
-            self.counts["sent"] += 1
+            self._send(msg)
             self.counts["delayed"] += 1
 
 

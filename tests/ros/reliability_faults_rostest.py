@@ -2,13 +2,16 @@
 """Sensor and process faults on the running stack, judged on ground truth (issue 8).
 
 Sequence on one straight goal (flat world, spawn (-17, 0), goal (17, 0) in the map frame), all in sim time:
-  1. depth camera dropped 4 s   -> cmd_vel zero and ground-truth speed ~0 (rover stopped) and it resumes after
+  1. depth camera dropped 4 s   -> the rover (ground truth) stands still within STOP_BOUND_S of sim time after the
+                                   fault starts, stays still, and resumes after
   2. depth camera frozen 4 s    -> same (the repeated frame carries its old stamp)
-  3. depth camera NaN 4 s       -> recorded: whether the rover stopped (an all-NaN frame is "no returns")
-  4. depth delayed 0.5 s for 4 s -> recorded; it must resume after
+  3. depth camera NaN 4 s       -> same: obstacle_detection publishes all-NaN ("blind") scans, the navigator reports
+                                   STOPPED_STALE "blind"
+  4. depth delayed 0.5 s for 4 s -> older than scan_timeout: same
   5. wheel odometry + IMU dropped 5 s, then flooded x10 5 s -> the fused estimate neither jumps nor diverges
   6. obstacle_detection killed (SIGKILL) -> rover stops, roslaunch respawns the node, the rover resumes
-Figures (stop latencies etc.) go to ~out as JSON for bench/bench_reliability.py; no timing is asserted.
+Stop bounds are sim time (the simulator's clock, not the wall clock). Figures go to ~out as JSON for
+bench/bench_reliability.py.
 """
 import json
 import math
@@ -24,15 +27,24 @@ import rospy
 import rostest
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Image, Imu
+from sensor_msgs.msg import Image, Imu, LaserScan
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal, NavigationStatus  # noqa: E402
 from ezrassor_autonomy.tools.fault_injector import FaultRelay  # noqa: E402
 
 NS = "/ezrassor1"
-STOP_BOUND_S = 5.0        # generous sim-time bound for "stopped at all"
+# Sim-time bound from the fault's onset to the rover standing still (ground truth), issue 8's 0.5 s plus margin:
+# the stop path is scan_timeout 0.25 s after the last good frame (taken 0-0.1 s before the onset at 10 Hz), the
+# navigator's 50 Hz watchdog (<= 0.02 s), cmd_switch (<= 0.05 s at 20 Hz), then braking from 0.4 m/s
+# (ground-truth speed < 0.03 m/s; see docs/RELIABILITY.md for the measured split). The margin of 0.15 s covers
+# one 10 Hz camera period of phase plus the 50 Hz ground-truth and 0.02 s polling granularity of this monitor.
+STOP_GOAL_S = 0.5
+STOP_MARGIN_S = 0.15
+STOP_BOUND_S = STOP_GOAL_S + STOP_MARGIN_S
 RESUME_BOUND_S = 30.0
+NORMAL_S = 3.0
+CAMERA_PERIOD_S = 0.1     # the simulator's 10 Hz depth camera
 
 
 class Monitor:
@@ -41,6 +53,9 @@ class Monitor:
         self.est = []         # (t, x, y) map frame
         self.cmd = []         # (t, v, w)
         self.status = None
+        self.statuses = []    # (t, state_name, message)
+        self.scan_age = []    # (t, now - stamp) of each obstacle scan on arrival
+        rospy.Subscriber(f"{NS}/obstacle_detection/combined", LaserScan, self.on_scan, queue_size=5)
         rospy.Subscriber(f"{NS}/ground_truth/odom", Odometry, self.on_gt, queue_size=50)
         rospy.Subscriber(f"{NS}/odometry/global", Odometry, self.on_est, queue_size=50)
         rospy.Subscriber(f"{NS}/cmd_vel", Twist, self.on_cmd, queue_size=50)
@@ -59,6 +74,11 @@ class Monitor:
 
     def on_status(self, m):
         self.status = m
+        self.statuses.append((rospy.get_time(), m.state_name, m.message))
+
+    def on_scan(self, m):
+        now = rospy.get_time()
+        self.scan_age.append((now, now - m.header.stamp.to_sec(), all(math.isnan(r) for r in m.ranges)))
 
     def speed(self):
         return self.gt[-1][3] if self.gt else 0.0
@@ -134,6 +154,8 @@ def socket_inodes(pid):
 class Faults(unittest.TestCase):
     fig = {}
     problems = []
+    drive_windows = []        # (t_from, t_to) of normal driving between faults
+    t_clear = 0.0
 
     @classmethod
     def tearDownClass(cls):
@@ -178,28 +200,47 @@ class Faults(unittest.TestCase):
         if not ok:
             self.problems.append(what)
 
-    def stop_phase(self, name, relay, mode, mon, hold=4.0, expect_stop=True, value=0.5):
+    def stop_phase(self, name, relay, mode, mon, hold=4.0, expect_stop=True, value=0.5, expect_message=None):
         t_drive = wait_for(lambda: mon.speed() > 0.15, 60.0)
         self.assertIsNotNone(t_drive, f"{name}: the rover is not driving before the fault")
+        # at least NORMAL_S of normal driving first: full speed at the onset (the hardest stop), and a window in
+        # which no spurious STOPPED_STALE may show
+        wait_for(lambda: rospy.get_time() >= self.t_clear + NORMAL_S, NORMAL_S + 5.0)
+        self.drive_windows.append((self.t_clear, rospy.get_time()))
         t0 = rospy.get_time()
         relay.set_mode(mode, value)
+        last_stamp = relay.last_sent_stamp
         t_cmd = wait_for(lambda: mon.cmd_zero_since(t0), hold)
-        t_stop = wait_for(lambda: not mon.moving(), max(0.0, t0 + hold - rospy.get_time()))
         wait_for(lambda: False, max(0.0, t0 + hold - rospy.get_time()))
+        # standstill on the simulator's own stamps (ground truth at 50 Hz), not on when this monitor got them
+        t_stop = next((g[0] for g in mon.gt if g[0] >= t0 and g[3] <= 0.03 and g[4] <= 0.05), None)
         tail = [g for g in mon.gt if g[0] >= t0 + hold - 1.5]
         still = math.hypot(tail[-1][1] - tail[0][1], tail[-1][2] - tail[0][2]) if len(tail) > 1 else math.nan
+        status = mon.status
         relay.set_mode("pass")
         t_back = rospy.get_time()
         t_resume = wait_for(lambda: mon.speed() > 0.1, RESUME_BOUND_S)
+        self.t_clear = rospy.get_time() + 2.0      # resumed and settled: normal driving again
         f = self.fig
         f[f"{name}_cmd_zero_latency_sim_s"] = None if t_cmd is None else round(t_cmd - t0, 3)
         f[f"{name}_stop_latency_sim_s"] = None if t_stop is None else round(t_stop - t0, 3)
+        if last_stamp is not None and t_stop is not None:
+            # the first frame that did not come was due one camera period after the last one that did
+            f[f"{name}_stop_after_last_frame_stamp_sim_s"] = round(t_stop - last_stamp, 3)
+            f[f"{name}_stop_after_first_missed_frame_sim_s"] = round(t_stop - last_stamp - CAMERA_PERIOD_S, 3)
         f[f"{name}_moved_in_last_1_5s_of_fault_m"] = round(still, 3)
         f[f"{name}_resume_latency_sim_s"] = None if t_resume is None else round(t_resume - t_back, 3)
         f[f"{name}_stopped"] = bool(t_stop is not None and t_stop - t0 <= STOP_BOUND_S and still < 0.1)
         f[f"{name}_resumed"] = t_resume is not None
+        f[f"{name}_status"] = f"{status.state_name}: {status.message}" if status else ""
         if expect_stop:
-            self.check(f[f"{name}_stopped"], f"{name}: rover did not stop (t_stop {t_stop}, moved {still:.2f} m)")
+            self.check(f[f"{name}_stopped"], f"{name}: rover did not stand still within {STOP_BOUND_S} s sim "
+                                             f"(t_stop {None if t_stop is None else round(t_stop - t0, 3)}, "
+                                             f"moved {still:.2f} m in the last 1.5 s)")
+        if expect_message:
+            self.check(status is not None and status.state_name == "STOPPED_STALE" and expect_message in status.message,
+                       f"{name}: navigation status during the fault was {f[name + '_status']!r}, expected "
+                       f"STOPPED_STALE mentioning {expect_message!r}")
         self.check(f[f"{name}_resumed"], f"{name}: rover did not resume within {RESUME_BOUND_S} s")
 
     def loc_error(self, mon, t_from, t_to):
@@ -228,17 +269,17 @@ class Faults(unittest.TestCase):
         goal.pose.orientation.w = 1.0
         client.send_goal(NavigateToGoalGoal(target=goal, tolerance=0.0, timeout=600.0))
         injected = recovered = 0
+        t_first = wait_for(lambda: mon.speed() > 0.15, 90.0)
+        self.assertIsNotNone(t_first, "the rover did not start driving")
+        self.t_clear = t_first + 1.0
 
-        for name, mode, expect in (("depth_drop", "drop", True), ("depth_freeze", "freeze", True),
-                                   ("depth_nan", "nan", False)):
-            self.stop_phase(name, relays["depth"], mode, mon, expect_stop=expect)
+        # depth dropped, frozen (old stamp), all NaN (blind scans) and delayed 0.5 s (older than scan_timeout)
+        for name, mode, message in (("depth_drop", "drop", "stale"), ("depth_freeze", "freeze", "stale"),
+                                    ("depth_nan", "nan", "blind"), ("depth_delay_0_5s", "delay", "stale")):
+            self.stop_phase(name, relays["depth"], mode, mon, expect_message=message)
             injected += 1
-            recovered += bool(self.fig[f"{name}_resumed"])
-
-        # depth delayed 0.5 s: recorded (the scans are 0.5 s old, inside scan_timeout, so the rover may drive on)
-        self.stop_phase("depth_delay_0_5s", relays["depth"], "delay", mon, expect_stop=False)
-        injected += 1
-        recovered += bool(self.fig["depth_delay_0_5s_resumed"])
+            recovered += bool(self.fig[f"{name}_stopped"] and self.fig[f"{name}_resumed"])
+        self.drive_windows.append((self.t_clear, rospy.get_time()))
 
         # wheel odometry + IMU lost, then flooded (every message 10 times), while driving: the estimate must not
         # jump or run away
@@ -277,6 +318,19 @@ class Faults(unittest.TestCase):
         self.check(t_respawn is not None, "kill: obstacle_detection was not respawned")
         self.check(t_resume is not None, "kill: the rover did not resume after the respawn")
         recovered += t_resume is not None and t_respawn is not None
+        # normal driving between the faults: scan age on arrival, and no STOPPED_STALE (no spurious stops)
+        def in_drive(t):
+            return any(a <= t <= b for a, b in self.drive_windows)
+        ages = sorted(a for t, a, blind in mon.scan_age if in_drive(t))
+        spurious = [(round(t, 2), m) for t, st, m in mon.statuses if in_drive(t) and st == "STOPPED_STALE"]
+        if ages:
+            self.fig.update(normal_scan_age_median_sim_s=round(ages[len(ages) // 2], 3),
+                            normal_scan_age_p99_sim_s=round(ages[int(0.99 * (len(ages) - 1))], 3),
+                            normal_scan_age_max_sim_s=round(ages[-1], 3), normal_scans=len(ages))
+        self.fig.update(normal_driving_sim_s=round(sum(b - a for a, b in self.drive_windows if b > a), 1),
+                        normal_driving_stale_status_count=len(spurious))
+        if spurious:
+            rospy.logwarn(f"STOPPED_STALE during normal driving: {spurious[:5]}")
         self.fig.update(faults_injected=injected, faults_recovered=recovered,
                         relay_counts={k: dict(r.counts) for k, r in relays.items()},
                         final_state=mon.status.state_name if mon.status else "")
