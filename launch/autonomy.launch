@@ -68,7 +68,8 @@
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/ekf.yaml"/>
     </node>
 
-    <node pkg="ezrassor_autonomy" type="global_localization" name="global_localization" respawn="true">
+    <node pkg="ezrassor_autonomy" type="global_localization" name="global_localization" respawn="true"
+          respawn_delay="1">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/localization.yaml"/>
       <rosparam subst_value="true">initial_map_to_odom: [$(arg spawn_x), $(arg spawn_y), $(arg spawn_yaw)]</rosparam>
       <param name="use_park_ranger" value="$(arg park_ranger)"/>
@@ -78,21 +79,24 @@
       <param name="map_origin_longitude_deg" value="$(arg map_origin_longitude_deg)"/>
     </node>
 
-    <node if="$(arg park_ranger)" pkg="ezrassor_autonomy" type="park_ranger" name="park_ranger" respawn="true">
+    <node if="$(arg park_ranger)" pkg="ezrassor_autonomy" type="park_ranger" name="park_ranger" respawn="true"
+          respawn_delay="1">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/park_ranger.yaml"/>
       <param name="dem" value="$(arg dem)"/>
       <param name="world" value="$(arg world)"/>
       <param name="seed" value="$(arg seed)"/>
     </node>
 
-    <node if="$(arg cosmic_gps)" pkg="ezrassor_autonomy" type="cosmic_gps" name="cosmic_gps" respawn="true">
+    <node if="$(arg cosmic_gps)" pkg="ezrassor_autonomy" type="cosmic_gps" name="cosmic_gps" respawn="true"
+          respawn_delay="1">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/cosmic_gps.yaml"/>
       <param name="body" value="$(arg body)"/>
       <param name="sim_epoch_utc" value="$(arg sim_epoch_utc)"/>
       <param name="imu_topic" value="$(arg imu_topic)"/>
     </node>
 
-    <node if="$(arg navigation)" pkg="ezrassor_autonomy" type="navigation" name="navigation" respawn="true">
+    <node if="$(arg navigation)" pkg="ezrassor_autonomy" type="navigation" name="navigation" respawn="true"
+          respawn_delay="1">
       <rosparam command="load" file="$(find ezrassor_autonomy)/config/navigation.yaml"/>
       <param name="planning_frame" value="$(arg planning_frame)"/>
       <param name="max_linear_velocity" value="$(arg max_linear_velocity)"/>
@@ -105,6 +109,6 @@
       <arg name="joystick" value="$(eval control in ('gamepad', 'dual'))"/>
     </include>
 
-    <node pkg="ezrassor_autonomy" type="rviz_helpers" name="rviz_helpers"/>
+    <node pkg="ezrassor_autonomy" type="rviz_helpers" name="rviz_helpers" respawn="true" respawn_delay="1"/>
   </group>
 </launch>

@@ -4,7 +4,8 @@
   <arg name="frame_prefix" default=""   doc="prefix for every URDF frame (e.g. ezrassor1/) when several rovers share tf"/>
   <arg name="publish_frequency" default="30.0" doc="Hz for the moving joints' transforms"/>
   <param name="robot_description" textfile="$(find ezrassor_autonomy)/urdf/ezrassor.urdf"/>
-  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher" respawn="true"
+        respawn_delay="1">
     <param name="publish_frequency" value="$(arg publish_frequency)"/>
     <param name="tf_prefix" value="$(arg frame_prefix)"/>
   </node>

@@ -12,16 +12,19 @@
   <arg name="max_angular" default="0.5" doc="rad/s at full differential stick"/>
   <rosparam command="load" file="$(find ezrassor_autonomy)/config/teleop.yaml"/>
   <group if="$(arg joystick)">
-    <node pkg="ezrassor_autonomy" type="joystick" name="joystick" output="screen">
+    <node pkg="ezrassor_autonomy" type="joystick" name="joystick" output="screen" respawn="true" respawn_delay="1">
       <param name="dev" value="$(arg dev)"/>
     </node>
-    <node pkg="ezrassor_autonomy" type="joy_translator" name="joy_translator" output="screen">
+    <node pkg="ezrassor_autonomy" type="joy_translator" name="joy_translator" output="screen" respawn="true"
+          respawn_delay="1">
       <param name="max_linear" value="$(arg max_linear)"/>
       <param name="max_angular" value="$(arg max_angular)"/>
     </node>
   </group>
-  <node if="$(arg switch)" pkg="ezrassor_autonomy" type="cmd_switch" name="cmd_switch" output="screen"/>
-  <node if="$(arg routines)" pkg="ezrassor_autonomy" type="routines" name="routines" output="screen">
+  <node if="$(arg switch)" pkg="ezrassor_autonomy" type="cmd_switch" name="cmd_switch" output="screen" respawn="true"
+        respawn_delay="1"/>
+  <node if="$(arg routines)" pkg="ezrassor_autonomy" type="routines" name="routines" output="screen" respawn="true"
+        respawn_delay="1">
     <rosparam command="load" file="$(find ezrassor_autonomy)/config/routines.yaml"/>
   </node>
 </launch>

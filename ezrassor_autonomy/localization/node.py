@@ -57,7 +57,7 @@ class GlobalLocalizationNode:
             from ezrassor_autonomy.msg import CosmicGpsFix
             rospy.Subscriber("cosmic_gps/fix", CosmicGpsFix, self.on_star_fix, queue_size=5)
         rate = float(p("frequency", 20.0))
-        rospy.Timer(rospy.Duration(1.0 / rate), self.publish_tf)
+        rospy.Timer(rospy.Duration(1.0 / rate), self.publish_tf, reset=True)  # reset: survives a backwards time jump
 
     def on_odom(self, msg):
         try:

@@ -53,7 +53,8 @@ class EkfNode:
         if not self.params.sensors:
             rospy.logwarn("ekf_localization: no odomN / imuN / poseN inputs configured; nothing will be published")
         self.subs.append(rospy.Subscriber("set_pose", PoseWithCovarianceStamped, self._on_set_pose, queue_size=1))
-        self.timer = rospy.Timer(rospy.Duration(1.0 / self.params.frequency), self._cycle)
+        # reset: a backwards time jump (bag loop) restarts the timer; without it the timer thread dies
+        self.timer = rospy.Timer(rospy.Duration(1.0 / self.params.frequency), self._cycle, reset=True)
 
     # -- inputs -----------------------------------------------------------------------------------------------
     def _stamp(self, header, name):

@@ -98,7 +98,7 @@ class ParkRangerNode:
         else:
             rospy.Subscriber("depth/points", PointCloud2, self.on_sensor, queue_size=1, buff_size=2 ** 25)
         self._try_load_dem()
-        rospy.Timer(rospy.Duration(float(p("period_s", 5.0))), self.on_timer)
+        rospy.Timer(rospy.Duration(float(p("period_s", 5.0))), self.on_timer, reset=True)  # survives a time jump back
 
     # ----- inputs ------------------------------------------------------------------------------------------
     def _try_load_dem(self):

@@ -169,7 +169,7 @@ class RoutinesNode:
             self.last_status = status
 
     def run(self):
-        rate = rospy.Rate(1.0 / self.period)
+        rate = rospy.Rate(1.0 / self.period, reset=True)   # reset: a backwards time jump does not end the loop
         while not rospy.is_shutdown():
             self.step()
             with self.lock:
