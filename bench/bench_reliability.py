@@ -1,15 +1,22 @@
-"""Benchmark `reliability` (issue 8): bad-input property cases, injected sensor/process faults and a soak.
+"""Benchmark `reliability` (issue 8): bad-input property cases, injected sensor/process faults, time jumps, the
+master restarting, and a soak.
 
-    python bench/bench_reliability.py [--examples 200] [--soak-m 200] [--world moon] [--seed 3] [--no-soak]
+    python bench/bench_reliability.py [--examples 200] [--soak-m 1000] [--world moon] [--seed 1]
+        [--world-args '{"undulation_m": 0.1}'] [--route square] [--radius 15] [--no-soak] [--no-faults]
 
 1. Property cases: tests/reliability/test_properties.py with RELIABILITY_EXAMPLES examples per test; cases tried
    and crashed (contract: ValueError/ConversionError or a finite, valid output). Known failures (documented in
-   docs/RELIABILITY.md, not fixed here because the fix is not minimal) are probed and counted separately.
-2. Faults: tests/ros/reliability_faults.test on the full stack (flat world, 160x120): depth dropped / frozen /
-   NaN, wheel odometry + IMU dropped, obstacle_detection SIGKILLed; stop latencies in sim seconds.
-3. Soak: mission.launch (full stack, 320x240 camera) on a moon world, a loop of goals until --soak-m metres of
-   straight-line legs; RSS and CPU of every node after the first leg and at the end; whether each goal was
-   reached on ground truth; the ground-truth footprint against every boulder (collisions).
+   docs/RELIABILITY.md) are probed and counted separately.
+2. Sensor faults: tests/ros/reliability_faults.test on the full stack (flat world, 160x120): depth dropped / frozen /
+   NaN / delayed, wheel odometry + IMU dropped and flooded, obstacle_detection SIGKILLed; stop latencies in sim s.
+3. Process faults: tests/ros/reliability_kill.test, every node of the stack SIGKILLed once in turn (respawn, stop,
+   resume); tests/ros/reliability_time_jump.test, /clock jumping back 50 s under ekf_localization and navigation.
+4. Master restart: a rosmaster killed and restarted on the same port under a publisher and a subscriber (do old
+   connections survive, do nodes re-register, does a new subscriber connect), and roslaunch's own master killed.
+5. Soak: tests/ros/reliability_soak.launch (mission.launch: full stack, 160x120 camera) on a moon world (make_world
+   arguments from --world-args), a loop of goals until --soak-m metres of straight-line legs; RSS and CPU of every
+   node after the first leg (warm) and at the end, an RSS series, the navigator's logged planner array sizes;
+   whether each goal was reached on ground truth; the ground-truth footprint against every boulder (collisions).
 """
 import argparse
 import json
@@ -52,7 +59,7 @@ def property_cases(examples):
 
 
 def known_failures():
-    """Cases found by the property tests and left unfixed (not minimal): probe each, count those still failing."""
+    """Cases found by the property tests and left unfixed: probe each, count those still failing."""
     import numpy as np
     from ezrassor_autonomy.planning.wedge_bug import Scan, WedgeBug
     failing = []
@@ -65,26 +72,157 @@ def known_failures():
     return failing
 
 
-def fault_run():
-    path = os.path.join(OUT, "reliability_faults.json")
+def rostest_run(test, prefix, timeout=600):
+    """Run tests/ros/<test> with out:=JSON; its scalar figures, <prefix>_run_ok, _problems, _wall_s."""
+    path = os.path.join(OUT, f"reliability_{prefix}.json")
     if os.path.exists(path):
         os.remove(path)
     t0 = time.time()
-    proc = subprocess.run(["rostest", "--text", os.path.join(ROOT, "tests", "ros", "reliability_faults.test"),
-                           f"out:={path}"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+    proc = subprocess.run(["rostest", "--text", os.path.join(ROOT, "tests", "ros", test), f"out:={path}"],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout,
                           env=dict(os.environ, ROS_HOME=os.path.join(ROOT, "build", "ros_home")))
     ok = proc.returncode == 0 and "RESULT: SUCCESS" in proc.stdout
     if not os.path.exists(path):
         print(proc.stdout[-4000:])
-        return {"faults_run_ok": False}
+        return {f"{prefix}_run_ok": False}
     with open(path) as fh:
         d = json.load(fh)
     fig = {k: v for k, v in d["figures"].items() if not isinstance(v, (dict, list))}
-    fig["faults_run_ok"] = ok
-    fig["faults_problems"] = len(d["problems"])
-    fig["faults_wall_s"] = round(time.time() - t0, 1)
+    fig[f"{prefix}_run_ok"] = ok
+    fig[f"{prefix}_problems"] = len(d["problems"])
+    fig[f"{prefix}_wall_s"] = round(time.time() - t0, 1)
     for p in d["problems"]:
-        print("  fault problem:", p)
+        print(f"  {prefix} problem:", p)
+    return fig
+
+
+def fault_run():
+    return rostest_run("reliability_faults.test", "faults")
+
+
+def kill_run():
+    return rostest_run("reliability_kill.test", "kill")
+
+
+def time_jump_run():
+    t0 = time.time()
+    proc = subprocess.run(["rostest", "--text", os.path.join(ROOT, "tests", "ros", "reliability_time_jump.test")],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300,
+                          env=dict(os.environ, ROS_HOME=os.path.join(ROOT, "build", "ros_home")))
+    ok = proc.returncode == 0 and "RESULT: SUCCESS" in proc.stdout
+    if not ok:
+        print(proc.stdout[-3000:])
+    return {"time_jump_run_ok": ok, "time_jump_wall_s": round(time.time() - t0, 1)}
+
+
+# ------------------------------------------------------------------------------------------- master restart
+_TALKER = """
+import rospy, sys
+from std_msgs.msg import Int32
+rospy.init_node(sys.argv[1])
+pub = rospy.Publisher("/chatter", Int32, queue_size=10)
+r = rospy.Rate(20)
+i = 0
+while not rospy.is_shutdown():
+    pub.publish(Int32(i))
+    i += 1
+    try:
+        r.sleep()
+    except rospy.ROSInterruptException:
+        break
+"""
+_LISTENER = """
+import rospy, sys, time
+from std_msgs.msg import Int32
+rospy.init_node(sys.argv[1])
+out = open(sys.argv[2], "a", buffering=1)
+rospy.Subscriber("/chatter", Int32, lambda m: out.write("%.3f %d\\n" % (time.time(), m.data)), queue_size=10)
+rospy.spin()
+"""
+
+
+def _count(path):
+    try:
+        with open(path) as fh:
+            return sum(1 for _ in fh)
+    except OSError:
+        return 0
+
+
+def master_restart():
+    """rosmaster killed and restarted on the same port under a 20 Hz publisher and a subscriber (wall clock)."""
+    import rosgraph
+    work = os.path.join(ROOT, "build", "bench", "reliability_master")
+    os.makedirs(work, exist_ok=True)
+    port = free_port()
+    uri = f"http://127.0.0.1:{port}"
+    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_IP="127.0.0.1", ROS_HOSTNAME="127.0.0.1",
+               ROS_HOME=os.path.join(work, "ros_home"))
+    l1, l2 = os.path.join(work, "listener1.txt"), os.path.join(work, "listener2.txt")
+    for f in (l1, l2):
+        if os.path.exists(f):
+            os.remove(f)
+    procs, fig = [], {}
+    null = subprocess.DEVNULL
+
+    def start(args):
+        p = subprocess.Popen(args, env=env, stdout=null, stderr=null, start_new_session=True)
+        procs.append(p)
+        return p
+    try:
+        master = start(["rosmaster", "--core", "-p", str(port)])
+        time.sleep(2.0)
+        start([sys.executable, "-c", _TALKER, "talker"])
+        start([sys.executable, "-c", _LISTENER, "listener1", l1])
+        time.sleep(5.0)
+        n_before = _count(l1)
+        master.kill()
+        master.wait()
+        time.sleep(3.0)
+        n_dead = _count(l1) - n_before
+        start(["rosmaster", "--core", "-p", str(port)])
+        time.sleep(3.0)
+        m = rosgraph.Master("/reliability_bench", master_uri=uri)
+        nodes_known = sum(len(x[1]) for x in m.getSystemState()[0])
+        start([sys.executable, "-c", _LISTENER, "listener2", l2])
+        n1 = _count(l1)
+        time.sleep(5.0)
+        fig.update(master_restart_msgs_while_master_down=n_dead,
+                   master_restart_old_connection_msgs_in_5s_after=_count(l1) - n1,
+                   master_restart_new_subscriber_msgs_in_5s=_count(l2),
+                   master_restart_publishers_known_to_new_master=nodes_known)
+    finally:
+        for p in procs:
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+    # roslaunch that started its own master: the master killed -> roslaunch ends the whole launch
+    launch = os.path.join(work, "one_node.launch")
+    with open(launch, "w") as fh:
+        fh.write('<launch><node pkg="rostopic" type="rostopic" name="pubber" args="pub -r 5 /x std_msgs/Int32 7" '
+                 'respawn="true"/></launch>\n')
+    port = free_port()
+    env["ROS_MASTER_URI"] = f"http://127.0.0.1:{port}"
+    rl = subprocess.Popen(["roslaunch", "-p", str(port), launch], env=env, stdout=subprocess.PIPE,
+                          stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        time.sleep(6.0)
+        pids = subprocess.run(["pgrep", "-f", f"rosmaster --core -p {port}"], stdout=subprocess.PIPE,
+                              text=True).stdout.split()
+        for pid in pids:
+            os.kill(int(pid), signal.SIGKILL)
+        try:
+            out, _ = rl.communicate(timeout=20)
+            ended = True
+        except subprocess.TimeoutExpired:
+            out, ended = "", False
+    finally:
+        try:
+            os.killpg(rl.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    fig["master_restart_roslaunch_ends_when_its_master_dies"] = bool(ended and "REQUIRED process [master]" in out)
     return fig
 
 
@@ -164,9 +302,10 @@ def goal_loop(spec, length_m, radius_m):
     return goals, total
 
 
-def soak(world, seed, length_m, radius_m, leg_timeout, route):
+def soak(world, seed, length_m, radius_m, leg_timeout, route, world_args=None):
     from ezrassor_sim_bullet.terrain_gen import make_world
-    spec = make_world(world, seed=seed)
+    world_args = dict(world_args or {})
+    spec = make_world(world, seed=seed, **world_args)
     if route == "line" and spec.goal is not None:
         goals, planned = goal_line(spec, length_m)
     else:
@@ -179,13 +318,16 @@ def soak(world, seed, length_m, radius_m, leg_timeout, route):
     os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOSTNAME", "ROS_HOME")})
     sx, sy, syaw = spec.start
     log = open(os.path.join(run_dir, "roslaunch.log"), "w")
-    launch = subprocess.Popen(["roslaunch", "-p", str(port), "ezrassor_autonomy", "mission.launch",
-                               f"world:={world}", f"seed:={seed}", f"spawn_x:={sx}", f"spawn_y:={sy}",
-                               f"spawn_yaw:={syaw}", "record:=false"], env=env, stdout=log, stderr=subprocess.STDOUT,
-                              start_new_session=True)
+    launch_file = os.path.join(ROOT, "tests", "ros", "reliability_soak.launch")
+    launch = subprocess.Popen(["roslaunch", "-p", str(port), launch_file, f"world:={world}", f"seed:={seed}", f"spawn_x:={sx}", f"spawn_y:={sy}",
+                               f"spawn_yaw:={syaw}", f"world_args:={json.dumps(world_args)}"], env=env, stdout=log,
+                              stderr=subprocess.STDOUT, start_new_session=True)
     wall0 = time.time()
     try:
-        return _soak_run(spec, goals, planned, launch, leg_timeout, wall0)
+        fig = _soak_run(spec, goals, planned, launch, leg_timeout, wall0)
+        fig["soak_world_args"] = json.dumps(world_args)
+        fig.update(_planner_sizes(os.path.join(run_dir, "ros_home", "log")))
+        return fig
     finally:
         try:
             os.killpg(launch.pid, signal.SIGINT)
@@ -193,6 +335,21 @@ def soak(world, seed, length_m, radius_m, leg_timeout, route):
         except (ProcessLookupError, subprocess.TimeoutExpired):
             os.killpg(launch.pid, signal.SIGKILL)
         log.close()
+
+
+def _planner_sizes(log_dir):
+    """First and last 'planner state sizes' lines of the navigator's log (soak diagnostics)."""
+    import glob
+    lines = []
+    for path in sorted(glob.glob(os.path.join(log_dir, "latest", "*navigation*.log"))):
+        with open(path, errors="replace") as fh:
+            lines += [ln.strip() for ln in fh if "planner state sizes" in ln]
+    if not lines:
+        return {}
+    with open(os.path.join(OUT, "reliability_soak_planner_sizes.txt"), "w") as fh:
+        fh.write("\n".join(lines) + "\n")
+    return {"soak_planner_sizes_first": lines[0].split("sizes: ", 1)[-1][:400],
+            "soak_planner_sizes_last": lines[-1].split("sizes: ", 1)[-1][:400]}
 
 
 def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
@@ -224,7 +381,10 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
     rospy.sleep(2.0)
     boulders = [o for o in spec.obstacles if o.kind in ("boulder", "box")]
     results, start_sample, pids0, t_sim0 = [], None, None, rospy.get_time()
-    max_rss = {}
+    max_rss, series, last_series = {}, [], 0.0
+
+    def driven():
+        return sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(truth[::10], truth[10::10]))
     for i, (gx, gy) in enumerate(goals):
         target = PoseStamped()
         target.header.frame_id = "map"
@@ -237,11 +397,16 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
             if rospy.get_time() - t_leg > leg_timeout + 30 or launch.poll() is not None:
                 client.cancel_goal()
                 break
-            if pids0 is not None:
+            if pids0 is not None and time.time() - last_series >= 60.0:
+                last_series = time.time()
+                row = {"wall_s": round(last_series - wall0, 1), "sim_s": round(rospy.get_time() - t_sim0, 1),
+                       "driven_m": round(driven(), 1)}
                 for name, pid in pids0.items():
                     s = proc_sample(pid)
                     if s:
                         max_rss[name] = max(max_rss.get(name, 0.0), s[0])
+                        row[name.rsplit("/", 1)[-1]] = round(s[0], 2)
+                series.append(row)
         res = client.get_result()
         tx, ty = truth[-1][1:] if truth else (math.nan, math.nan)
         true_d = math.hypot(gx - tx, gy - ty)
@@ -254,6 +419,9 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
             pids0 = node_pids(caller)
             start_sample = {n: proc_sample(p) for n, p in pids0.items()}
             t_wall_start = time.time()
+            driven_at_start = driven()
+        with open(os.path.join(OUT, "reliability_soak_legs.json"), "w") as fh:   # progress, for a look mid-run
+            json.dump({"legs": results, "rss_series_mib": series}, fh, indent=1)
         if launch.poll() is not None:
             break
     end_pids = node_pids(caller)
@@ -265,8 +433,9 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
            "soak_goals_reached_navigator": sum(1 for r in results if r["reached_nav"]),
            "soak_planned_leg_length_m": round(planned, 1), "soak_sim_s": round(rospy.get_time() - t_sim0, 1),
            "soak_wall_s": round(time.time() - wall0, 1)}
-    dist = sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(truth[::10], truth[10::10]))
+    dist = driven()
     fig["soak_distance_driven_m"] = round(dist, 1)
+    fig["soak_distance_after_warmup_m"] = round(dist - driven_at_start, 1)
     # collisions on ground truth: base_link inside a boulder's footprint grown by the rover's half width
     import numpy as np
     if truth and boulders:
@@ -286,23 +455,27 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
         fig[f"soak_{short}_rss_start_mib"] = round(s0[0], 1)
         fig[f"soak_{short}_rss_end_mib"] = round(s1[0], 1)
         fig[f"soak_{short}_rss_growth_pct"] = round(g, 2)
+        fig[f"soak_{short}_rss_max_mib"] = round(max(max_rss.get(name, s1[0]), s1[0]), 1)
         fig[f"soak_{short}_cpu_pct"] = round(100.0 * (s1[1] - s0[1]) / max(wall, 1e-3), 1)
         if end_pids.get(name) != pids0[name]:
             fig[f"soak_{short}_respawned_or_gone"] = True
     fig["soak_max_rss_growth_pct"] = round(max(growth), 2) if growth else None
     with open(os.path.join(OUT, "reliability_soak_legs.json"), "w") as fh:
-        json.dump(results, fh, indent=1)
+        json.dump({"legs": results, "rss_series_mib": series}, fh, indent=1)
     return fig
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--examples", type=int, default=200)
-    ap.add_argument("--soak-m", type=float, default=200.0)
-    ap.add_argument("--world", default="course50", help="course50 (a moon-like 50 m course) | moon | ...")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--route", default="line", help="line: start <-> the world's goal; square: a loop of goals")
-    ap.add_argument("--radius", type=float, default=12.0, help="m, half side of the square goal loop")
+    ap.add_argument("--soak-m", type=float, default=1000.0)
+    ap.add_argument("--world", default="moon", help="moon | course50 | flat ...")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--world-args", default='{"undulation_m": 0.1, "undulation_lmin_m": 4.0, '
+                    '"boulder_density": 0.005, "crater_density": 0.003}',
+                    help="JSON dict of make_world arguments (default: gentle relief, sparse boulders and craters)")
+    ap.add_argument("--route", default="square", help="line: start <-> the world's goal; square: a loop of goals")
+    ap.add_argument("--radius", type=float, default=15.0, help="m, half side of the square goal loop")
     ap.add_argument("--leg-timeout", type=float, default=300.0, help="sim s per goal")
     ap.add_argument("--no-soak", action="store_true")
     ap.add_argument("--no-faults", action="store_true")
@@ -316,9 +489,19 @@ def main():
         print("  known failure:", k)
     if not a.no_faults:
         fig.update(fault_run())
-        fig["known_failures"] += int(fig.get("depth_nan_stopped") is False)
+        fig.update(kill_run())
+        fig.update(time_jump_run())
+        fig.update(master_restart())
+        # counted, not fixed here (docs/RELIABILITY.md): a respawned EKF restarts odom at the rover and
+        # global_localization's map->odom does not follow; stop latency over 0.5 s from the fault's onset
+        fig["known_failures"] += int((fig.get("kill_ekf_localization_map_error_after_m") or 0) > 1.0)
+        fig["known_failures"] += int(fig.get("master_restart_new_subscriber_msgs_in_5s", 1) == 0)
+        inj = fig.get("faults_injected", 0) + fig.get("kill_nodes_killed", 0) + 2    # + time jump + master restart
+        rec = (fig.get("faults_recovered", 0) + fig.get("kill_nodes_recovered", 0) + int(fig["time_jump_run_ok"])
+               + int(fig.get("master_restart_old_connection_msgs_in_5s_after", 0) > 0))
+        fig.update(faults_injected_total=inj, faults_recovered_total=rec)
     if not a.no_soak:
-        fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout, a.route))
+        fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout, a.route, json.loads(a.world_args)))
     else:                          # keep the last soak's figures (it takes a quarter of an hour), say from when
         try:
             with open(os.path.join(OUT, "reliability.json")) as fh:
@@ -329,8 +512,10 @@ def main():
                 fig["soak_from_utc"] = old.get("soak_from_utc", old.get("utc"))
         except (OSError, ValueError):
             pass
-    crashes = fig["property_cases_crashed"] + fig.get("faults_problems", 0)
-    fig["crashes"] = crashes
+    # crashes: property cases that crashed + nodes that died without being killed (kill test); failed checks of the
+    # fault runs (a rover that did not stop, an estimate that jumped ...) are counted apart
+    fig["crashes"] = fig["property_cases_crashed"] + fig.get("kill_unexpected_deaths", 0)
+    fig["fault_checks_failed"] = fig.get("faults_problems", 0) + fig.get("kill_problems", 0)
     lat = [v for k, v in fig.items() if k.endswith("_stop_latency_sim_s") and isinstance(v, (int, float))]
     fig["stop_latency_max_sim_s"] = max(lat) if lat else None
     write_result("reliability", fig)

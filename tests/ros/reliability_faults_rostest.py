@@ -311,9 +311,10 @@ class Faults(unittest.TestCase):
         t_respawn = wait_for(lambda: (node_pid(f"{NS}/obstacle_detection") or pid) != pid, 60.0)
         t_resume = wait_for(lambda: mon.speed() > 0.1, 60.0)
         injected += 1
-        self.fig.update(kill_obstacle_detection_stop_latency_sim_s=None if t_stop is None else round(t_stop - t0, 3),
-                        kill_obstacle_detection_respawn_sim_s=None if t_respawn is None else round(t_respawn - t0, 3),
-                        kill_obstacle_detection_resumed=t_resume is not None)
+        self.fig.update(
+            fault_kill_obstacle_detection_stop_latency_sim_s=None if t_stop is None else round(t_stop - t0, 3),
+            fault_kill_obstacle_detection_respawn_sim_s=None if t_respawn is None else round(t_respawn - t0, 3),
+            fault_kill_obstacle_detection_resumed=t_resume is not None)
         self.check(t_stop is not None, "kill: the rover did not stop without obstacle scans")
         self.check(t_respawn is not None, "kill: obstacle_detection was not respawned")
         self.check(t_resume is not None, "kill: the rover did not resume after the respawn")
