@@ -385,6 +385,8 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
 
     def driven():
         return sum(math.hypot(b[1] - a[1], b[2] - a[2]) for a, b in zip(truth[::10], truth[10::10]))
+    stop_early = []             # `kill -USR1 <bench pid>`: finish the current leg, then report (a deadline)
+    signal.signal(signal.SIGUSR1, lambda *_: stop_early.append(time.time()))
     for i, (gx, gy) in enumerate(goals):
         target = PoseStamped()
         target.header.frame_id = "map"
@@ -422,12 +424,13 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
             driven_at_start = driven()
         with open(os.path.join(OUT, "reliability_soak_legs.json"), "w") as fh:   # progress, for a look mid-run
             json.dump({"legs": results, "rss_series_mib": series}, fh, indent=1)
-        if launch.poll() is not None:
+        if launch.poll() is not None or (stop_early and pids0 is not None):
             break
     end_pids = node_pids(caller)
     end_sample = {n: proc_sample(p) for n, p in pids0.items()}
     wall = time.time() - t_wall_start
-    fig = {"soak_world": f"{spec.name} seed {spec.seed}", "soak_goals": len(goals),
+    fig = {"soak_world": f"{spec.name} seed {spec.seed}", "soak_goals": len(goals), "soak_legs_run": len(results),
+           "soak_stopped_early": bool(stop_early),
            "soak_goals_unreachable_at_once": sum(1 for r in results if not r["reached_nav"] and r["sim_s"] < 2.0),
            "soak_goals_reached": sum(1 for r in results if r["reached_nav"] and r["true_distance_m"] <= 1.0),
            "soak_goals_reached_navigator": sum(1 for r in results if r["reached_nav"]),
