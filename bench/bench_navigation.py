@@ -79,25 +79,17 @@ def summary(rows, prefix):
 # default 0.35 m / 2 m relief has p99 slopes of 30 deg, beyond the rover's 20 deg tilt limit almost everywhere.
 MOON = dict(size_m=60.0, goal_distance=GOAL_M, undulation_m=0.2, undulation_lmin_m=4.0)
 MOON_OPEN = dict(MOON, crater_density=0.002, boulder_density=0.004)
-# a boulder this big (radius, m) or bigger is an obstacle: a wheel touching it is a collision; smaller rocks
-# (the obstacle detector's scale: a 0.2 m rock stands ~0.2 m proud) are driven over, and only a body, arm or drum
-# touching them counts
-COLLISION_BOULDER_RADIUS = 0.2
-
-
 def sim_run(spec, max_time):
     """One closed-loop run in PyBullet; returns the row of figures."""
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests", "planning"))
-    from sim_loop import run_in_sim
+    from sim_loop import collisions, run_in_sim
     hits = {}
     drops = {}
     craters = [(k, o) for k, o in enumerate(spec.obstacles) if o.kind in ("crater", "hole")]
 
     def on_step(sim, planner, cmd):
-        for c in sim.body_contacts_with_obstacles():
-            o = spec.obstacles[c["obstacle"]]
-            if "wheel" not in c["link"] or o.radius >= COLLISION_BOULDER_RADIUS:
-                hits.setdefault(c["obstacle"], (round(sim.time, 1), c["link"], round(o.radius, 2)))
+        for k, link, radius in collisions(sim, spec):
+            hits.setdefault(k, (round(sim.time, 1), link, radius))
         x, y = sim.ground_truth().position[:2]
         for k, o in craters:
             if math.hypot(x - o.x, y - o.y) < 0.7 * o.radius:

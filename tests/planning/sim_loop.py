@@ -73,6 +73,22 @@ class FusedOdometry:
         return float(self.ekf.x[E.X]), float(self.ekf.x[E.Y]), float(self.ekf.x[E.YAW])
 
 
+# a boulder this big (radius, m) or bigger is an obstacle: a wheel touching it is a collision; smaller rocks (a 0.2 m
+# rock stands ~0.2 m proud, the obstacle detector's scale) are driven over, and only a body, arm or drum touching
+# them counts
+COLLISION_BOULDER_RADIUS = 0.2
+
+
+def collisions(sim, spec):
+    """This step's contacts that count as collisions: (obstacle index, link, boulder radius) tuples."""
+    out = []
+    for c in sim.body_contacts_with_obstacles():
+        o = spec.obstacles[c["obstacle"]]
+        if "wheel" not in c["link"] or o.radius >= COLLISION_BOULDER_RADIUS:
+            out.append((c["obstacle"], c["link"], round(o.radius, 2)))
+    return out
+
+
 def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320, 240), on_step=None,
                sim_config=None, detector=None, pose_source="truth", sensor_dt=0.05):
     """pose_source: "truth" (ground truth), "wheel_odometry" (the simulator's wheel odometry, drifts with slip),
@@ -85,7 +101,8 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
     sim = Simulation(spec, cfg)
     planner = WedgeBug(params)
     det = None
-    contacts = 0
+    contacts = 0            # steps with any rover-obstacle contact (wheels rolling over pebbles included)
+    n_collisions = 0        # steps with a collision (see collisions())
     holes = [o for o in spec.obstacles if o.kind in ("hole", "crater")]
     min_hole_margin = math.inf
     states = []
@@ -149,10 +166,12 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             if fused is None:
                 sim.step(plan_dt)
                 contacts += bool(sim.body_contacts_with_obstacles())
+                n_collisions += bool(collisions(sim, spec))
             else:
                 for _ in range(max(1, int(round(plan_dt / sensor_dt)))):
                     sim.step(sensor_dt)
                     contacts += bool(sim.body_contacts_with_obstacles())
+                    n_collisions += bool(collisions(sim, spec))
                     fused.wheel(sim.time, sim.read_wheel_odometry())
                     fused.imu(sim.read_imu())
         sim.set_cmd_vel(0.0, 0.0)
@@ -160,6 +179,7 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
         gt = sim.ground_truth()
         final = (float(gt.position[0]), float(gt.position[1]))
         return dict(state=cmd.state, message=cmd.message, time=sim.time - t0, contacts=contacts,
+                    collisions=n_collisions,
                     hole_margin=min_hole_margin, final=final,
                     true_distance=math.hypot(goal[0] - final[0], goal[1] - final[1]),
                     path_length=planner.path_length, states=states, path=np.array(path),

@@ -96,6 +96,6 @@ def test_procedural_moon_world_with_fused_odometry():
     res = run_in_sim(spec, spec.goal, max_time=400.0, camera=CAMERA, detector=DETECTOR, pose_source="fused")
     assert res["state"] == wb.REACHED, res["message"]
     assert res["true_distance"] <= 0.5 + 0.03 * 50.0, res["final"]      # arrival tolerance + 3 % drift
-    assert res["contacts"] == 0
+    assert res["collisions"] == 0       # wheels may roll over pebbles (sim_loop.collisions)
     assert res["hole_margin"] > 0.0
     assert res["vo_ok_fraction"] > 0.8
