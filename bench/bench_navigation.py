@@ -5,9 +5,12 @@ Main set, in the PyBullet simulator (--sim N, default 20, plus --sim-open 5): pr
 closed loop render -> obstacle detection core -> WedgeBug core -> cmd_vel, the pose from the stack's fused odometry
 (the EKF core on wheel odometry, IMU and visual odometry, configured by config/ekf.yaml and
 config/visual_odometry.yaml; tests/planning/sim_loop.py FusedOdometry), never ground truth. Success = the navigator
-reports REACHED (in its odom frame) with 0 collisions and 0 crater entries; collision = a rover link touching a
-boulder of radius >= 0.2 m, or any non-wheel link touching any rock (PyBullet contacts); crater entry = base_link
-inside 70 % of a crater's radius (ground truth). The true distance to the goal at arrival (odometry drift) is
+reports REACHED (in its odom frame) with 0 collisions, 0 crater drops and no unsafe tilt. Collision = a rover link
+touching a boulder of radius >= 0.2 m, or any non-wheel link touching any rock (PyBullet contacts). Crater entry =
+base_link inside 70 % of a crater's radius (ground truth); it is a drop when the rover's true tilt in there exceeds
+the planner's 20 deg limit (a wall steeper than it may drive: the gentle bowls of wide craters are driveable, so
+every entry is counted and reported but only drops fail a run). Unsafe tilt = true tilt above 25 deg anywhere.
+The true distance to the goal at arrival (odometry drift) is
 reported separately. The open set (few craters and boulders) checks path <= 1.3 x straight line.
 
 Second set, in the 2-D kinematic world (ezrassor_autonomy/planning/world2d.py; fast): unicycle rover with the
@@ -79,30 +82,51 @@ def summary(rows, prefix):
 # default 0.35 m / 2 m relief has p99 slopes of 30 deg, beyond the rover's 20 deg tilt limit almost everywhere.
 MOON = dict(size_m=60.0, goal_distance=GOAL_M, undulation_m=0.2, undulation_lmin_m=4.0)
 MOON_OPEN = dict(MOON, crater_density=0.002, boulder_density=0.004)
+MAX_TILT_DEG = NavParams().max_tilt_deg      # the planner's tilt limit (config/navigation.yaml max_tilt_deg)
+UNSAFE_TILT_DEG = MAX_TILT_DEG + 5.0
+def stack_sim_config():
+    """The simulator settings the stack runs with (config/sim.yaml), except the camera (set by run_in_sim)."""
+    import yaml
+    from ezrassor_sim_bullet.world import SimConfig
+    with open(os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "config", "sim.yaml")) as fh:
+        y = yaml.safe_load(fh)
+    skip = {"camera_width", "camera_height", "renderer"}
+    return {k: v for k, v in y.items() if k in SimConfig.__dataclass_fields__ and k not in skip}
+
+
 def sim_run(spec, max_time):
     """One closed-loop run in PyBullet; returns the row of figures."""
     sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "tests", "planning"))
     from sim_loop import collisions, run_in_sim
+    from ezrassor_autonomy.geometry import rotation_matrix
     hits = {}
-    drops = {}
+    entries = {}            # crater -> [first time, radius, max true tilt (deg) while inside 0.7 R]
+    max_tilt = [0.0]
     craters = [(k, o) for k, o in enumerate(spec.obstacles) if o.kind in ("crater", "hole")]
 
     def on_step(sim, planner, cmd):
         for k, link, radius in collisions(sim, spec):
             hits.setdefault(k, (round(sim.time, 1), link, radius))
-        x, y = sim.ground_truth().position[:2]
+        gt = sim.ground_truth()
+        x, y = gt.position[:2]
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(rotation_matrix(gt.quaternion)[2, 2])))))
+        max_tilt[0] = max(max_tilt[0], tilt)
         for k, o in craters:
             if math.hypot(x - o.x, y - o.y) < 0.7 * o.radius:
-                drops.setdefault(k, (round(sim.time, 1), round(o.radius, 2)))
+                e = entries.setdefault(k, [round(sim.time, 1), round(o.radius, 2), 0.0])
+                e[2] = round(max(e[2], tilt), 1)
 
     t0 = time.perf_counter()
     res = run_in_sim(spec, spec.goal, max_time=max_time, camera=(320, 240), detector={"max_angle": 25.0},
-                     pose_source="fused", on_step=on_step)
+                     pose_source="fused", on_step=on_step, sim_config=stack_sim_config())
     wall = time.perf_counter() - t0
     line = math.hypot(spec.goal[0] - spec.start[0], spec.goal[1] - spec.start[1])
-    ok = res["state"] == REACHED and not hits and not drops
+    # a drop: inside 0.7 R of a crater and tilted beyond the planner's max_tilt_deg there (a wall steeper than the
+    # rover may drive); unsafe: tilted more than UNSAFE_TILT_DEG anywhere
+    drops = {k: e for k, e in entries.items() if e[2] > MAX_TILT_DEG}
+    ok = res["state"] == REACHED and not hits and not drops and max_tilt[0] <= UNSAFE_TILT_DEG
     return dict(seed=spec.seed, ok=ok, state=res["state"], collisions=len(hits), drops=len(drops),
-                hits=hits, drop_craters=drops, ratio=res["path_length"] / line, sim_time=res["time"], wall=wall,
+                entries=len(entries), max_tilt=max_tilt[0], hits=hits, drop_craters=entries, ratio=res["path_length"] / line, sim_time=res["time"], wall=wall,
                 true_error=res["true_distance"], speed=(line - res["true_distance"]) / res["time"],
                 vo_ok=res["vo_ok_fraction"], msg=res["message"])
 
@@ -119,7 +143,8 @@ def run_pybullet(seeds, world_kwargs, prefix, max_time=600.0):
         r = sim_run(spec, max_time)
         rows.append(r)
         print(f"  {prefix} moon seed {seed:3d}: {STATE_NAMES[r['state']]:<13} ok={r['ok']!s:<5} "
-              f"collisions={r['collisions']} drops={r['drops']} path/line={r['ratio']:.2f} "
+              f"collisions={r['collisions']} drops={r['drops']} entries={r['entries']} "
+              f"max_tilt={r['max_tilt']:.0f} path/line={r['ratio']:.2f} "
               f"true_err={r['true_error']:.2f}m sim={r['sim_time']:.0f}s wall={r['wall']:.0f}s "
               f"{r['msg'][:60]} {r['hits'] or ''} {r['drop_craters'] or ''}", flush=True)
     ok = [r for r in rows if r["ok"]]
@@ -127,7 +152,10 @@ def run_pybullet(seeds, world_kwargs, prefix, max_time=600.0):
     out = {f"{prefix}_worlds": n, f"{prefix}_success_rate": len(ok) / n,
            f"{prefix}_collision_runs": sum(r["collisions"] > 0 for r in rows),
            f"{prefix}_collisions_total": int(sum(r["collisions"] for r in rows)),
-           f"{prefix}_crater_entry_runs": sum(r["drops"] > 0 for r in rows),
+           f"{prefix}_crater_drop_runs": sum(r["drops"] > 0 for r in rows),
+           f"{prefix}_crater_entries_0_7R_total": int(sum(r["entries"] for r in rows)),
+           f"{prefix}_unsafe_tilt_runs": sum(r["max_tilt"] > UNSAFE_TILT_DEG for r in rows),
+           f"{prefix}_max_true_tilt_deg": float(max(r["max_tilt"] for r in rows)),
            f"{prefix}_not_reached_runs": sum(r["state"] != REACHED for r in rows),
            f"{prefix}_sim_time_per_run_s": float(np.mean([r["sim_time"] for r in rows])),
            f"{prefix}_wall_time_per_run_s": float(np.mean([r["wall"] for r in rows])),
