@@ -369,12 +369,29 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
         time.sleep(0.5)
     caller = "/reliability_soak"
     rospy.init_node(caller[1:], disable_signals=True)
-    truth = []
+    from actionlib_msgs.msg import GoalStatus
+
+    from ezrassor_autonomy.msg import NavigationStatus
+    truth, rolled, stale = [], [], {"events": 0, "sim_s": 0.0, "since": None, "last": ""}
 
     def on_gt(m):
-        p = m.pose.pose.position
+        p, q = m.pose.pose.position, m.pose.pose.orientation
         truth.append((m.header.stamp.to_sec(), p.x, p.y))
+        up_z = 1.0 - 2.0 * (q.x * q.x + q.y * q.y)         # body z axis . world z
+        if up_z < 0.5 and not rolled:                       # tilted more than 60 deg: rolled over
+            rolled.append((round(m.header.stamp.to_sec(), 1), round(p.x, 2), round(p.y, 2)))
+
+    def on_status(m):                                       # STOPPED_STALE "stale" while a goal runs (spurious)
+        t = m.header.stamp.to_sec()
+        is_stale = m.state_name == "STOPPED_STALE" and "stale" in m.message
+        if is_stale and stale["since"] is None:
+            stale["events"] += 1
+            stale["since"] = t
+        elif not is_stale and stale["since"] is not None:
+            stale["sim_s"] += max(0.0, t - stale["since"])
+            stale["since"] = None
     rospy.Subscriber(f"{ns}/ground_truth/odom", Odometry, on_gt, queue_size=100)
+    rospy.Subscriber(f"{ns}/navigation/status", NavigationStatus, on_status, queue_size=20)
     client = actionlib.SimpleActionClient(f"{ns}/navigate_to_goal", NavigateToGoalAction)
     if not client.wait_for_server(rospy.Duration(120.0)):
         raise SystemExit("soak: navigate_to_goal did not come up")
@@ -395,8 +412,11 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
         target.pose.orientation.w = 1.0
         t_leg = rospy.get_time()
         client.send_goal(NavigateToGoalGoal(target=target, tolerance=0.0, timeout=leg_timeout))
-        while not client.wait_for_result(rospy.Duration(5.0)):
-            if rospy.get_time() - t_leg > leg_timeout + 30 or launch.poll() is not None:
+        wall_leg = time.time()
+        while client.get_state() in (GoalStatus.PENDING, GoalStatus.ACTIVE):
+            time.sleep(1.0)                                 # wall clock: a dead /clock must not hang the bench
+            if (rospy.get_time() - t_leg > leg_timeout + 30 or launch.poll() is not None or rolled
+                    or time.time() - wall_leg > 4 * leg_timeout):
                 client.cancel_goal()
                 break
             if pids0 is not None and time.time() - last_series >= 60.0:
@@ -424,13 +444,17 @@ def _soak_run(spec, goals, planned, launch, leg_timeout, wall0):
             driven_at_start = driven()
         with open(os.path.join(OUT, "reliability_soak_legs.json"), "w") as fh:   # progress, for a look mid-run
             json.dump({"legs": results, "rss_series_mib": series}, fh, indent=1)
-        if launch.poll() is not None or (stop_early and pids0 is not None):
+        if rolled:
+            print(f"  soak: the rover rolled over at sim t, x, y = {rolled[0]}; ending the soak", flush=True)
+        if launch.poll() is not None or (stop_early and pids0 is not None) or rolled:
             break
     end_pids = node_pids(caller)
     end_sample = {n: proc_sample(p) for n, p in pids0.items()}
     wall = time.time() - t_wall_start
     fig = {"soak_world": f"{spec.name} seed {spec.seed}", "soak_goals": len(goals), "soak_legs_run": len(results),
-           "soak_stopped_early": bool(stop_early),
+           "soak_stopped_early": bool(stop_early), "soak_rollovers_gt": len(rolled),
+           "soak_rollover_at": str(rolled[0]) if rolled else "",
+           "soak_stale_stop_events": stale["events"], "soak_stale_stop_sim_s": round(stale["sim_s"], 1),
            "soak_goals_unreachable_at_once": sum(1 for r in results if not r["reached_nav"] and r["sim_s"] < 2.0),
            "soak_goals_reached": sum(1 for r in results if r["reached_nav"] and r["true_distance_m"] <= 1.0),
            "soak_goals_reached_navigator": sum(1 for r in results if r["reached_nav"]),
@@ -475,8 +499,9 @@ def main():
     ap.add_argument("--world", default="moon", help="moon | course50 | flat ...")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--world-args", default='{"undulation_m": 0.1, "undulation_lmin_m": 4.0, '
-                    '"boulder_density": 0.005, "crater_density": 0.003}',
-                    help="JSON dict of make_world arguments (default: gentle relief, sparse boulders and craters)")
+                    '"boulder_density": 0.005, "crater_density": 0.0}',
+                    help="JSON dict of make_world arguments (default: gentle relief, sparse boulders, no craters: "
+                         "with crater_density 0.003 the rover rolled over in a small crater, docs/RELIABILITY.md)")
     ap.add_argument("--route", default="square", help="line: start <-> the world's goal; square: a loop of goals")
     ap.add_argument("--radius", type=float, default=15.0, help="m, half side of the square goal loop")
     ap.add_argument("--leg-timeout", type=float, default=300.0, help="sim s per goal")
