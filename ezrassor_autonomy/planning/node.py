@@ -354,8 +354,9 @@ class NavigationNode:
 
     def feedback(self, state):
         if self.active == "action" and self.server.is_active():
-            d = getattr(self.planner, "_d", float("nan"))  # not set before the planner's first update
-            self.server.publish_feedback(NavigateToGoalFeedback(state=state, distance_remaining=d))
+            d = getattr(self.planner, "_d", float("nan"))  # NaN until the planner's first update of this goal
+            if math.isfinite(d):
+                self.server.publish_feedback(NavigateToGoalFeedback(state=state, distance_remaining=d))
 
     def publish_status(self, state, message, pose=None, cmd=None):
         st = NavigationStatus()
