@@ -26,7 +26,6 @@ max_linear_velocity: 0.5        # m/s, forward speed limit
 max_angular_velocity: 0.6       # rad/s, turn rate limit
 min_linear_velocity: 0.08       # m/s, creeping speed while a direction is clear beyond stop_distance
 max_linear_acceleration: 0.5    # m/s^2, forward speed ramp
-max_linear_deceleration: 0.4    # m/s^2, braking before a back-off or recovery reversal (not for emergency stops)
 heading_gain: 1.5               # rad/s per rad of heading error
 turn_in_place_angle: 0.6        # rad, heading errors above this are turned in place, below it steered while driving
 stop_distance: 1.05             # m, obstacle distance ahead of base_link where forward speed reaches zero
@@ -67,8 +66,6 @@ progress_min_distance: 0.3      # m
 recovery_distance: 0.8          # m, how far to back up
 recovery_speed: 0.2             # m/s, reversing speed
 max_tilt_deg: 20.0              # deg, IMU tilt above which the rover backs off the slope and marks it as an obstacle
-slow_tilt_deg: 10.0             # deg, above this tilt the speed falls linearly to slope_speed_fraction x at max_tilt_deg
-slope_speed_fraction: 0.3       # (a stop or reversal at speed on a slope can tip the rover over: 1 m/s^2 is 0.6 g on the Moon)
 steep_arc_deg: 60.0             # deg, too steep: the virtual obstacle is an arc of +-this round the fall line nearest the heading (needs the IMU)
 goal_radius: 200.0              # m, goals farther than this from the rover are rejected
 goal_timeout: 1200.0            # s, default goal timeout (the action's timeout overrides it) -> TIMED_OUT

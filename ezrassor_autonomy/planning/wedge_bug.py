@@ -74,7 +74,6 @@ class NavParams:
     max_angular_velocity: float = 0.6
     min_linear_velocity: float = 0.08
     max_linear_acceleration: float = 0.5
-    max_linear_deceleration: float = 0.4
     heading_gain: float = 1.5
     turn_in_place_angle: float = 0.6
     arrival_tolerance: float = 0.5
@@ -100,8 +99,6 @@ class NavParams:
     recovery_distance: float = 0.8
     recovery_speed: float = 0.2
     max_tilt_deg: float = 20.0
-    slow_tilt_deg: float = 10.0
-    slope_speed_fraction: float = 0.3
     steep_arc_deg: float = 60.0
     goal_radius: float = 200.0
     goal_timeout: float = 1200.0
@@ -202,7 +199,6 @@ class WedgeBug:
         self._seen = None
         self._allow_unknown_until = -np.inf
         self._t = 0.0
-        self._tilt = 0.0
         self._d = float("nan")              # distance / bearing to the goal at the last update
         self._bearing = float("nan")
         self._trap_reset_t = -np.inf        # when a trap last made the planner forget unconfirmed obstacles
@@ -539,11 +535,6 @@ class WedgeBug:
         scale = float(np.clip((free - p.stop_distance) / span, 0.0, 1.0))
         v_target = p.max_linear_velocity * scale * math.cos(theta) ** 2
         v_target = min(v_target, max(p.min_linear_velocity, 0.5 * self._d))
-        if self._tilt > math.radians(p.slow_tilt_deg):
-            # tilted: slow down towards the tilt limit, so a stop or reversal there cannot tip the rover over
-            # (braking at 1 m/s^2 is 0.6 g in lunar gravity)
-            frac = (math.radians(p.max_tilt_deg) - self._tilt) / math.radians(max(p.max_tilt_deg - p.slow_tilt_deg, 1.0))
-            v_target *= float(np.clip(frac, p.slope_speed_fraction, 1.0))
         if free_ahead > p.stop_distance:
             v_target = max(v_target, p.min_linear_velocity)
         else:
@@ -573,7 +564,6 @@ class WedgeBug:
         self._d = float("nan")
         self._bearing = float("nan")
         self._t = float(t)
-        self._tilt = float(tilt) if tilt is not None and math.isfinite(tilt) else 0.0
         if self.goal is None:
             return self._stop(IDLE, "no goal")
         if self.state in TERMINAL_STATES:
@@ -924,7 +914,5 @@ class WedgeBug:
                     self._forget_unconfirmed()
                     self._allow_unknown_until = self._t + p.unknown_grace_time
             return None
-        # brake at max_linear_deceleration before reversing (a hard stop on a slope can tip the rover forward)
-        self._v = max(-p.recovery_speed, self._v - p.max_linear_deceleration * self._dt) if self._v > 0 \
-            else -p.recovery_speed
-        return self._cmd(self._v, 0.0, m["state"], m["msg"])
+        self._v = -p.recovery_speed
+        return self._cmd(-p.recovery_speed, 0.0, m["state"], m["msg"])
