@@ -151,6 +151,13 @@ class EkfNode:
                     self.ekf.reset()
             self.last_wall_now = now
             batch, self.queue = sorted(self.queue, key=lambda e: e[0]), []
+            # stamped more than 1 s ahead of now: sent before a backwards time jump, still in flight; fusing one
+            # would restart the filter on the old time line
+            future = [e for e in batch if e[0] > now + 1.0]
+            if future:
+                rospy.logwarn_throttle(WARN_PERIOD, f"ekf_localization: dropped {len(future)} measurement(s) stamped "
+                                                    f"up to {future[-1][0] - now:.1f} s in the future (time jumped back?)")
+                batch = [e for e in batch if e[0] <= now + 1.0]
             for _stamp, name, meas in batch:
                 res = self.ekf.process(name, meas)
                 for w in res.warnings:

@@ -114,7 +114,8 @@ class TimeJump(unittest.TestCase):
         ekf, nav, cmds = [], [], []
         rover = FakeRover()
         rospy.Subscriber(f"{NS}/odometry/filtered", Odometry,
-                         lambda m: ekf.append((m.header.stamp.to_sec(), m.pose.pose.position.x)), queue_size=50)
+                         lambda m: ekf.append((m.header.stamp.to_sec(), m.pose.pose.position.x, time.time())),
+                         queue_size=50)
         rospy.Subscriber(f"{NS}/navigation/status", NavigationStatus,
                          lambda m: nav.append((m.header.stamp.to_sec(), m.state_name, m.message)), queue_size=20)
         rospy.Subscriber(f"{NS}/cmd_vel", Twist, lambda m: cmds.append((rover.now(), m.linear.x)), queue_size=20)
@@ -142,18 +143,21 @@ class TimeJump(unittest.TestCase):
         self.assertTrue(any(c[1] > 0 for c in cmds), "the navigator did not drive before the jump")
         rover.jump(JUMP_BACK)
         t_new = rover.now()
-        n_ekf, n_nav = len(ekf), len(nav)
+        wall_jump = time.time()
+        n_nav = len(nav)
         while rover.now() < t_new + RUN_AFTER:
             time.sleep(0.05)
         t_end = rover.now()
         rover.stop = True
         on_new = lambda t: t_new - 0.5 <= t <= t_end + 0.5  # noqa: E731
-        ekf_after = [e for e in ekf[n_ekf:] if on_new(e[0])]
+        # what the EKF published after the jump (0.3 s wall of grace: messages already in flight at the jump)
+        late = [e for e in ekf if e[2] > wall_jump + 0.3]
+        ekf_after = [e for e in late if on_new(e[0])]
         nav_after = [s for s in nav[n_nav:] if on_new(s[0])]
         for n, pid in pids.items():
             self.assertEqual(node_pid(f"{NS}/{n}"), pid, f"{n} died or restarted at the time jump")
         self.assertGreater(len(ekf_after), 50, "the EKF stopped publishing after the clock jumped back")
-        self.assertFalse([e for e in ekf[n_ekf:] if e[0] > t_end + 0.5], "EKF output stamped on the old time line")
+        self.assertFalse([e[:2] for e in late if e[0] > t_end + 0.5], "EKF output stamped on the old time line")
         self.assertLess(min(e[1] for e in ekf_after[:10]), 0.5 * x_before,
                         f"the EKF did not reset (x {x_before:.2f} before, {ekf_after[0][1]:.2f} after)")
         self.assertGreater(ekf_after[-1][1], min(e[1] for e in ekf_after), "the EKF does not follow after the reset")
