@@ -24,6 +24,8 @@ class FusionConfig:
     gate_chi2: float = 13.8                             # 2-dof chi-square, p = 0.999
     history_s: float = 30.0                             # odometry history kept to match late fixes
     max_fix_age_s: float = 10.0                         # older fixes are rejected
+    reset_jump_m: float = 1.0                           # odometry that jumps this far ...
+    reset_speed_mps: float = 3.0                        # ... faster than this is a reset (a restarted EKF): re-anchor
 
 
 @dataclass
@@ -44,6 +46,7 @@ class GlobalFusion:
         self._last_pose = None
         self.accepted = 0
         self.rejected = 0
+        self.resets = 0           # odometry resets re-anchored
 
     # -- odometry -----------------------------------------------------------------------------
     def add_odometry(self, stamp, x, y, yaw):
@@ -55,6 +58,20 @@ class GlobalFusion:
             self._times.clear()
             self._poses.clear()
             self._last_pose = None
+        if self._last_pose is not None and self._times:
+            d = math.hypot(x - self._last_pose[0], y - self._last_pose[1])
+            dt = max(stamp - self._times[-1], 1e-6)
+            if d > self.cfg.reset_jump_m and d / dt > self.cfg.reset_speed_mps:
+                # the odometry restarted (e.g. a respawned EKF starts again at the origin): keep the map pose
+                # continuous by re-anchoring map->odom so the new odometry pose maps where the old one did
+                (mx, my, myaw), _ = self.map_pose(*self._last_pose)
+                th = float(wrap_angle(myaw - yaw))
+                c, s_ = math.cos(th), math.sin(th)
+                self.state = np.array([mx - (c * x - s_ * y), my - (s_ * x + c * y), th])
+                self.resets += 1
+                self._times.clear()
+                self._poses.clear()
+                self._last_pose = None
         if self._last_pose is not None:
             d = math.hypot(x - self._last_pose[0], y - self._last_pose[1])
             dyaw = abs(float(wrap_angle(yaw - self._last_pose[2])))

@@ -99,3 +99,18 @@ def test_latlon_to_local_on_the_moon():
     assert east == pytest.approx(R * math.cos(math.radians(-89.5)) * math.radians(0.001))
     assert north == pytest.approx(0.0)
     assert latlon_to_local(1.0, 179.9, 1.0, -179.9, R)[0] < 0   # across the antimeridian
+
+
+def test_odometry_reset_keeps_the_map_pose_continuous():
+    """A respawned EKF starts odom again at (0, 0, 0) where the rover stands: the map pose must not jump (it did
+    by 7 m in the kill-each-node rostest); a normal drive step is not a reset."""
+    f = GlobalFusion(FusionConfig(initial_transform=(2.0, -1.0, 0.3)))
+    for k in range(50):                                   # drive 5 m along odom x
+        f.add_odometry(0.1 * k, 0.1 * k, 0.0, 0.1)
+    before, _ = f.map_pose(4.9, 0.0, 0.1)
+    f.add_odometry(5.0, 0.0, 0.0, 0.0)                    # the odometry restarts at the origin
+    after, _ = f.map_pose(0.0, 0.0, 0.0)
+    assert f.resets == 1
+    np.testing.assert_allclose(after, before, atol=1e-9)
+    f.add_odometry(5.1, 0.05, 0.0, 0.0)                   # then it goes on as usual
+    assert f.resets == 1
