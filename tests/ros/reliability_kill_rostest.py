@@ -7,8 +7,9 @@ mission.launch sends it, so a respawned navigator picks it up again. For each no
   - nodes the rover needs to drive safely (obstacle_detection, navigation, cmd_switch, ekf_localization,
     global_localization) : the rover stands still (ground truth) before the respawned node is back;
   - every node: the rover drives again afterwards, and no other node died meanwhile.
-ekf_localization goes last: a respawned EKF starts odom at the rover's current pose, and global_localization's
-map->odom does not follow (docs/RELIABILITY.md), so the map estimate jumps; its error is recorded, not asserted.
+  - every node: the map estimate's error against ground truth grows by less than MAP_JUMP_BOUND_M across the kill.
+ekf_localization goes last: a respawned EKF starts odom at the rover's current pose; global_localization treats
+the jump as an odometry reset and re-anchors map->odom (it used to jump the map estimate by 7 m).
 The simulator (required="true") is not killed: its death ends the whole mission, which is the intended clear state.
 Figures go to ~out as JSON for bench/bench_reliability.py.
 """
@@ -39,6 +40,7 @@ NODES = [("rviz_helpers", False), ("routines", False), ("robot_state_publisher",
          ("global_localization", True), ("ekf_localization", True)]
 RESPAWN_BOUND_S = 30.0     # sim s: respawn_delay 1 s plus a Python node's start-up on a loaded 2-core machine
 RESUME_BOUND_S = 30.0
+MAP_JUMP_BOUND_M = 0.5    # m: measured 0.06 m growth when the EKF is killed (7 m before global_fusion re-anchored)
 
 
 class Monitor:
@@ -143,7 +145,11 @@ class KillEachNode(unittest.TestCase):
             fig[f"{key}_map_error_before_m"] = round(err_before, 3)
             fig[f"{key}_map_error_after_m"] = round(mon.map_error(), 3)
             fig[f"{key}_status_after"] = f"{mon.status.state_name}: {mon.status.message}" if mon.status else ""
-            ok = t_resp is not None and t_resume is not None and (bool(stopped) or not needed)
+            jump = mon.map_error() - err_before
+            ok = t_resp is not None and t_resume is not None and (bool(stopped) or not needed) and \
+                jump < MAP_JUMP_BOUND_M
+            if jump >= MAP_JUMP_BOUND_M:
+                problems.append(f"{name}: map estimate error grew by {jump:.2f} m across the kill")
             if t_resp is None:
                 problems.append(f"{name}: not respawned within {RESPAWN_BOUND_S} s")
             elif t_resume is None:
