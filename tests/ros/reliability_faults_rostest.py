@@ -19,7 +19,6 @@ import os
 import signal
 import sys
 import unittest
-import xmlrpc.client
 
 import rosgraph
 import rosnode
@@ -30,10 +29,11 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image, Imu, LaserScan
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal, NavigationStatus  # noqa: E402
+import stack_monitor  # noqa: E402  (beside this script)
+from stack_monitor import NS, StackMonitor, wait_for  # noqa: E402
+from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal  # noqa: E402
 from ezrassor_autonomy.tools.fault_injector import FaultRelay  # noqa: E402
 
-NS = "/ezrassor1"
 # Sim-time bound from the fault's onset to the rover standing still (ground truth), issue 8's 0.5 s plus margin:
 # the stop path is scan_timeout 0.25 s after the last good frame (taken 0-0.1 s before the onset at 10 Hz), the
 # navigator's 50 Hz watchdog (<= 0.02 s), cmd_switch (<= 0.05 s at 20 Hz), then braking from 0.4 m/s
@@ -47,73 +47,35 @@ NORMAL_S = 3.0
 CAMERA_PERIOD_S = 0.1     # the simulator's 10 Hz depth camera
 
 
-class Monitor:
+class Monitor(StackMonitor):
+    """StackMonitor plus the commands, every status and the obstacle scans' age."""
+
     def __init__(self):
-        self.gt = []          # (t, x, y, speed, yaw_rate)
-        self.est = []         # (t, x, y) map frame
+        super().__init__()
         self.cmd = []         # (t, v, w)
-        self.status = None
         self.statuses = []    # (t, state_name, message)
-        self.scan_age = []    # (t, now - stamp) of each obstacle scan on arrival
+        self.scan_age = []    # (t, now - stamp, blind) of each obstacle scan on arrival
         rospy.Subscriber(f"{NS}/obstacle_detection/combined", LaserScan, self.on_scan, queue_size=5)
-        rospy.Subscriber(f"{NS}/ground_truth/odom", Odometry, self.on_gt, queue_size=50)
-        rospy.Subscriber(f"{NS}/odometry/global", Odometry, self.on_est, queue_size=50)
         rospy.Subscriber(f"{NS}/cmd_vel", Twist, self.on_cmd, queue_size=50)
-        rospy.Subscriber(f"{NS}/navigation/status", NavigationStatus, self.on_status, queue_size=5)
-
-    def on_gt(self, m):
-        p, t = m.pose.pose.position, m.twist.twist
-        self.gt.append((m.header.stamp.to_sec(), p.x, p.y, math.hypot(t.linear.x, t.linear.y), abs(t.angular.z)))
-
-    def on_est(self, m):
-        p = m.pose.pose.position
-        self.est.append((m.header.stamp.to_sec(), p.x, p.y))
 
     def on_cmd(self, m):
         self.cmd.append((rospy.get_time(), m.linear.x, m.angular.z))
 
     def on_status(self, m):
-        self.status = m
+        super().on_status(m)
         self.statuses.append((rospy.get_time(), m.state_name, m.message))
 
     def on_scan(self, m):
         now = rospy.get_time()
         self.scan_age.append((now, now - m.header.stamp.to_sec(), all(math.isnan(r) for r in m.ranges)))
 
-    def speed(self):
-        return self.gt[-1][3] if self.gt else 0.0
-
-    def moving(self):
-        return bool(self.gt) and (self.gt[-1][3] > 0.03 or self.gt[-1][4] > 0.05)
-
     def cmd_zero_since(self, t0):
         recent = [c for c in self.cmd if c[0] >= t0]
         return bool(recent) and recent[-1][1] == 0.0 and recent[-1][2] == 0.0
 
-    def gt_at(self, t):
-        best = min(self.gt, key=lambda g: abs(g[0] - t))
-        return best
-
-
-def wait_for(pred, timeout):
-    """Sim-time wait; returns the sim time pred became true, or None."""
-    end = rospy.get_time() + timeout
-    while not rospy.is_shutdown() and rospy.get_time() < end:
-        if pred():
-            return rospy.get_time()
-        rospy.sleep(0.02)
-    return None
-
 
 def node_pid(name):
-    uri = rosnode.get_api_uri(rosgraph.Master("/reliability_faults_check"), name, skip_cache=True)
-    if not uri:
-        return None
-    try:
-        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid("/reliability_faults_check")
-    except OSError:          # the dead process's URI is still registered until the respawn re-registers
-        return None
-    return pid if code == 1 else None
+    return stack_monitor.node_pid("/reliability_faults_check", name)
 
 
 LOOPBACK4 = {"0100007F"}

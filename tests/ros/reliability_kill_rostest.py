@@ -14,24 +14,19 @@ The simulator (required="true") is not killed: its death ends the whole mission,
 Figures go to ~out as JSON for bench/bench_reliability.py.
 """
 import json
-import math
 import os
 import signal
 import sys
 import unittest
-import xmlrpc.client
 
-import rosgraph
-import rosnode
 import rospy
 import rostest
 from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
-from ezrassor_autonomy.msg import NavigationStatus  # noqa: E402
+import stack_monitor  # noqa: E402  (beside this script)
+from stack_monitor import NS, StackMonitor as Monitor, wait_for  # noqa: E402
 
-NS = "/ezrassor1"
 CALLER = "/reliability_kill_check"
 GOAL = (17.0, 0.0)
 # in kill order; True = the rover must stand still while this node is gone
@@ -43,62 +38,11 @@ RESUME_BOUND_S = 30.0
 MAP_JUMP_BOUND_M = 0.5    # m: measured 0.06 m growth when the EKF is killed (7 m before global_fusion re-anchored)
 
 
-class Monitor:
-    def __init__(self):
-        self.gt = []          # (t, x, y, speed, yaw_rate)
-        self.est = []         # (t, x, y) map frame
-        self.status = None
-        rospy.Subscriber(f"{NS}/ground_truth/odom", Odometry, self.on_gt, queue_size=50)
-        rospy.Subscriber(f"{NS}/odometry/global", Odometry, self.on_est, queue_size=50)
-        rospy.Subscriber(f"{NS}/navigation/status", NavigationStatus, self.on_status, queue_size=5)
-
-    def on_gt(self, m):
-        p, t = m.pose.pose.position, m.twist.twist
-        self.gt.append((m.header.stamp.to_sec(), p.x, p.y, math.hypot(t.linear.x, t.linear.y), abs(t.angular.z)))
-
-    def on_est(self, m):
-        p = m.pose.pose.position
-        self.est.append((m.header.stamp.to_sec(), p.x, p.y))
-
-    def on_status(self, m):
-        self.status = m
-
-    def speed(self):
-        return self.gt[-1][3] if self.gt else 0.0
-
-    def still(self):
-        return bool(self.gt) and self.gt[-1][3] <= 0.03 and self.gt[-1][4] <= 0.05
-
-    def map_error(self):
-        if not self.est or not self.gt:
-            return math.nan
-        t, x, y = self.est[-1]
-        g = min(self.gt[-200:], key=lambda g: abs(g[0] - t))
-        return math.hypot(x - g[1], y - g[2])
-
-
-def wait_for(pred, timeout):
-    """Sim-time wait; returns the sim time pred became true, or None."""
-    end = rospy.get_time() + timeout
-    while not rospy.is_shutdown() and rospy.get_time() < end:
-        if pred():
-            return rospy.get_time()
-        rospy.sleep(0.02)
-    return None
-
-
 def node_pid(name):
     try:
-        uri = rosnode.get_api_uri(rosgraph.Master(CALLER), name, skip_cache=True)
+        return stack_monitor.node_pid(CALLER, name)
     except Exception:     # master busy
         return None
-    if not uri:
-        return None
-    try:
-        code, _, pid = xmlrpc.client.ServerProxy(uri).getPid(CALLER)
-    except OSError:       # the dead process's URI stays registered until the respawn re-registers
-        return None
-    return pid if code == 1 else None
 
 
 class KillEachNode(unittest.TestCase):
