@@ -105,7 +105,7 @@ def sim_run(spec, max_time):
     craters = [(k, o) for k, o in enumerate(spec.obstacles) if o.kind in ("crater", "hole")]
 
     def on_step(sim, planner, cmd):
-        for k, link, radius in collisions(sim, spec):
+        for k, link, radius in collisions(sim.body_contacts_with_obstacles(), spec):
             hits.setdefault(k, (round(sim.time, 1), link, radius))
         gt = sim.ground_truth()
         x, y = gt.position[:2]

@@ -142,16 +142,10 @@ def replay(log, combo, backend="features", overrides=None):
     events = []
     if "odom0" in mapping:
         for (t, v, w, *_rest) in log["wheel"]:
-            events.append((t, 0, mapping["odom0"], E.OdomMeasurement(
-                stamp=t, linear=np.array([v, 0.0, 0.0]), angular=np.array([0.0, 0.0, w]),
-                twist_covariance=WHEEL_TWIST_VAR, pose_covariance=np.eye(6) * 1e6)))
+            events.append((t, 0, mapping["odom0"], wheel_to_measurement(t, v, w)))
     if "imu0" in mapping:
         for m in log["imu"]:
-            events.append((m.stamp, 1, mapping["imu0"], E.ImuMeasurement(
-                stamp=m.stamp, orientation=m.orientation, orientation_covariance=m.orientation_covariance,
-                angular_velocity=m.angular_velocity, angular_velocity_covariance=m.angular_velocity_covariance,
-                linear_acceleration=m.linear_acceleration,
-                linear_acceleration_covariance=m.linear_acceleration_covariance)))
+            events.append((m.stamp, 1, mapping["imu0"], imu_to_measurement(m)))
     if "odom1" in mapping:
         for r in log["vo"][backend]:
             if r.ok:
@@ -167,6 +161,21 @@ def replay(log, combo, backend="features", overrides=None):
         f.predict_to(t_tick)
         out.append((t_tick, f.x[E.X], f.x[E.Y], f.x[E.YAW]))
     return np.array(out), f
+
+
+def wheel_to_measurement(t, v, w):
+    """The simulator's wheel odometry (forward speed, yaw rate) as the EKF's odom0 twist, WHEEL_TWIST_VAR."""
+    return E.OdomMeasurement(stamp=t, linear=np.array([v, 0.0, 0.0]), angular=np.array([0.0, 0.0, w]),
+                             twist_covariance=WHEEL_TWIST_VAR, pose_covariance=np.eye(6) * 1e6)
+
+
+def imu_to_measurement(m):
+    """A simulator ImuReading as the EKF's imu0 input."""
+    return E.ImuMeasurement(stamp=m.stamp, orientation=m.orientation, orientation_covariance=m.orientation_covariance,
+                            angular_velocity=m.angular_velocity,
+                            angular_velocity_covariance=m.angular_velocity_covariance,
+                            linear_acceleration=m.linear_acceleration,
+                            linear_acceleration_covariance=m.linear_acceleration_covariance)
 
 
 def vo_to_measurement(r):

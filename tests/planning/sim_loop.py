@@ -7,31 +7,31 @@ PyBullet, and the rover's base is checked against every hole / crater footprint 
 of a hole's radius)."""
 import math
 import os
+import sys
 
 import numpy as np
 import yaml
 
-from ezrassor_autonomy import geometry as geo
 from ezrassor_autonomy.geometry import rotation_matrix
 from ezrassor_autonomy.obstacle_detection.core import ObstacleConfig, ObstacleDetector, level_pose
 from ezrassor_autonomy.planning.wedge_bug import TERMINAL_STATES, Scan, WedgeBug
 
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-# the wheel odometry twist covariance the simulator bridge publishes (config/sim.yaml wheel_odom_covariance 0.04 on
-# forward speed: slip on regolith is a bias, not white noise), non-holonomic vy = vz = 0, skid-steer yaw rate
-WHEEL_TWIST_VAR = np.diag([0.04, 1e-4, 1e-4, 1e3, 1e3, 0.01])
 
 
 class FusedOdometry:
     """The stack's odometry without ROS: the EKF core (config/ekf.yaml: wheel odometry twist, visual odometry twist,
     IMU orientation and rates) fed from the simulator's sensors, VO core (config/visual_odometry.yaml) on the
-    rendered RGB-D frames. pose() is (x, y, yaw) in the odom frame (spawn pose), as ekf_localization publishes."""
+    rendered RGB-D frames; measurements built as the odometry benchmark builds them (bench/odometry_course.py).
+    pose() is (x, y, yaw) in the odom frame (spawn pose), as ekf_localization publishes."""
 
-    def __init__(self, T_base_optical=None):
+    def __init__(self):
+        sys.path.insert(0, os.path.join(ROOT, "bench"))
+        import odometry_course
         from ezrassor_autonomy.odometry import ekf as E
         from ezrassor_autonomy.odometry import visual_odometry as V
-        self.E = E
+        self.C, self.E = odometry_course, E
         with open(os.path.join(ROOT, "config", "ekf.yaml")) as fh:
             self.ekf = E.Ekf(E.EkfParams.from_dict(yaml.safe_load(fh)))
         with open(os.path.join(ROOT, "config", "visual_odometry.yaml")) as fh:
@@ -40,18 +40,10 @@ class FusedOdometry:
         self.vo_ok = self.vo_frames = 0
 
     def wheel(self, t, o):
-        E = self.E
-        self.ekf.process("odom0", E.OdomMeasurement(stamp=t, linear=np.array([o.v, 0.0, 0.0]),
-                                                    angular=np.array([0.0, 0.0, o.w]),
-                                                    twist_covariance=WHEEL_TWIST_VAR,
-                                                    pose_covariance=np.eye(6) * 1e6))
+        self.ekf.process("odom0", self.C.wheel_to_measurement(t, o.v, o.w))
 
     def imu(self, m):
-        E = self.E
-        self.ekf.process("imu0", E.ImuMeasurement(
-            stamp=m.stamp, orientation=m.orientation, orientation_covariance=m.orientation_covariance,
-            angular_velocity=m.angular_velocity, angular_velocity_covariance=m.angular_velocity_covariance,
-            linear_acceleration=m.linear_acceleration, linear_acceleration_covariance=m.linear_acceleration_covariance))
+        self.ekf.process("imu0", self.C.imu_to_measurement(m))
 
     def frame(self, fr):
         if self.vo is None:
@@ -60,10 +52,7 @@ class FusedOdometry:
         self.vo_frames += 1
         if r.ok:
             self.vo_ok += 1
-            self.ekf.process("odom1", self.E.OdomMeasurement(
-                stamp=r.stamp, position=r.T_odom_base[:3, 3], orientation=geo.quat_from_matrix(r.T_odom_base[:3, :3]),
-                pose_covariance=r.pose_covariance, linear=r.twist[:3], angular=r.twist[3:],
-                twist_covariance=r.twist_covariance))
+            self.ekf.process("odom1", self.C.vo_to_measurement(r))
 
     def pose(self, t):
         E = self.E
@@ -79,10 +68,11 @@ class FusedOdometry:
 COLLISION_BOULDER_RADIUS = 0.2
 
 
-def collisions(sim, spec):
-    """This step's contacts that count as collisions: (obstacle index, link, boulder radius) tuples."""
+def collisions(contacts, spec):
+    """The contacts (Simulation.body_contacts_with_obstacles()) that count as collisions: (obstacle index, link,
+    boulder radius) tuples."""
     out = []
-    for c in sim.body_contacts_with_obstacles():
+    for c in contacts:
         o = spec.obstacles[c["obstacle"]]
         if "wheel" not in c["link"] or o.radius >= COLLISION_BOULDER_RADIUS:
             out.append((c["obstacle"], c["link"], round(o.radius, 2)))
@@ -165,13 +155,15 @@ def run_in_sim(spec, goal, max_time=200.0, params=None, plan_dt=0.2, camera=(320
             sim.set_cmd_vel(cmd.v, cmd.w)
             if fused is None:
                 sim.step(plan_dt)
-                contacts += bool(sim.body_contacts_with_obstacles())
-                n_collisions += bool(collisions(sim, spec))
+                touching = sim.body_contacts_with_obstacles()
+                contacts += bool(touching)
+                n_collisions += bool(collisions(touching, spec))
             else:
                 for _ in range(max(1, int(round(plan_dt / sensor_dt)))):
                     sim.step(sensor_dt)
-                    contacts += bool(sim.body_contacts_with_obstacles())
-                    n_collisions += bool(collisions(sim, spec))
+                    touching = sim.body_contacts_with_obstacles()
+                    contacts += bool(touching)
+                    n_collisions += bool(collisions(touching, spec))
                     fused.wheel(sim.time, sim.read_wheel_odometry())
                     fused.imu(sim.read_imu())
         sim.set_cmd_vel(0.0, 0.0)
