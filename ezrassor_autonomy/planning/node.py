@@ -272,7 +272,7 @@ class NavigationNode:
     def finish_action(self, state, message):
         if not self.server.is_active():
             return
-        d = getattr(self.planner, "_d", float("nan"))      # not set before the planner's first update
+        d = self.planner._d            # NaN before the planner's first update of this goal
         res = NavigateToGoalResult(outcome=OUTCOME.get(state, NavigateToGoalResult.UNREACHABLE), final_distance=d,
                                    path_length=self.planner.path_length, message=message)
         if state == wb.REACHED:
@@ -354,7 +354,7 @@ class NavigationNode:
 
     def feedback(self, state):
         if self.active == "action" and self.server.is_active():
-            d = getattr(self.planner, "_d", float("nan"))  # NaN until the planner's first update of this goal
+            d = self.planner._d            # NaN until the planner's first update of this goal
             if math.isfinite(d):
                 self.server.publish_feedback(NavigateToGoalFeedback(state=state, distance_remaining=d))
 
