@@ -116,6 +116,8 @@ class KillEachNode(unittest.TestCase):
         if out:
             with open(out, "w") as fh:
                 json.dump({"figures": fig, "problems": problems}, fh, indent=1, sort_keys=True)
+        for p in problems:        # also in the node's log: rostest's captured output is flooded by tf warnings
+            rospy.logerr(f"problem: {p}")
         self.assertEqual(problems, [])
 
 
