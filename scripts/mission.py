@@ -148,7 +148,9 @@ def main(argv=None):
                ROS_HOSTNAME="127.0.0.1", ROS_HOME=os.path.join(run_dir, "ros_home"))
     os.environ.update({k: env[k] for k in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOSTNAME", "ROS_HOME")})
     ns = "ezrassor1"
-    launch_args = [f"world:={args.world}", f"seed:={args.seed}", f"goal_x:={goal[0]}", f"goal_y:={goal[1]}",
+    # the goal goes through the navigate_to_goal action below only: also passing goal_x to mission.launch latched
+    # it on /move_base_simple/goal, and when that copy arrived after the action goal it cancelled the action
+    launch_args = [f"world:={args.world}", f"seed:={args.seed}",
                    f"ns:={ns}", f"record:={'false' if args.no_record else 'true'}",
                    f"bag:={os.path.join(run_dir, 'mission.bag')}",
                    f"park_ranger:={'true' if args.park_ranger else 'false'}", *args.launch_arg]
