@@ -17,3 +17,4 @@ body: moon                      # moon | earth: radius for lat/lon -> metres
 map_origin_latitude_deg: 0.0    # geographic position of the map origin (for Cosmic GPS fixes)
 map_origin_longitude_deg: 0.0
 path_decimation: 10             # every Nth odometry pose goes into localization/path
+path_max_poses: 5000            # localization/path keeps the latest this many poses (a preallocated ring: flat memory)

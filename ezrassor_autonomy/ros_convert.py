@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from geometry_msgs.msg import Pose, Quaternion, Transform, TransformStamped, Twist, Vector3
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import CameraInfo, Image, Imu, LaserScan, PointCloud2, PointField
 
 # sensor_msgs/Image encodings we read and write: (numpy dtype, channels)
@@ -188,6 +188,57 @@ def make_laserscan(ranges, angle_min, angle_increment, range_min, range_max, sta
     msg.scan_time = float(scan_time)
     msg.ranges = ranges.tolist()
     return msg
+
+
+class PackedPath(Path):
+    """A nav_msgs/Path whose poses are serialized straight from a numpy array.
+
+    Why: a trail of thousands of PoseStamped objects costs ~0.7 KB of Python objects per pose; this keeps only
+    the (N, 8) array and writes the identical wire format. Subscribers receive an ordinary Path. The object's
+    own ``poses`` list stays empty: read the array (``packed_poses``) instead.
+    """
+
+    def __init__(self, poses8, frame_id, stamp=None):
+        super().__init__()
+        self.header.frame_id = frame_id
+        if stamp is not None:
+            self.header.stamp = stamp
+        poses8 = np.asarray(poses8, dtype=float)
+        if poses8.ndim != 2 or poses8.shape[1] != 8:
+            raise ConversionError(f"path poses must be (N, 8) [stamp, x, y, z, qx, qy, qz, qw], got {poses8.shape}")
+        self.packed_poses = poses8
+
+    def serialize(self, buff):
+        header_only = Path(header=self.header)
+        header_only.serialize(buff)             # header, then uint32 0 (no poses): overwrite that count
+        buff.seek(buff.tell() - 4)
+        buff.write(_pack_pose_stamped(self.packed_poses, self.header.frame_id))
+
+
+def _pack_pose_stamped(poses8, frame_id):
+    """uint32 count + N PoseStamped (header seq 0, stamp, frame_id; pose) in ROS wire format."""
+    frame = frame_id.encode()
+    fields = [("seq", "<u4"), ("secs", "<u4"), ("nsecs", "<u4"), ("flen", "<u4")]
+    if frame:
+        fields.append(("frame", f"S{len(frame)}"))
+    fields.append(("pose", "<f8", (7,)))
+    n = len(poses8)
+    out = np.zeros(n, dtype=np.dtype(fields))       # packed: no alignment padding, as on the wire
+    t = np.maximum(poses8[:, 0], 0.0)
+    secs = np.floor(t)
+    nsecs = np.minimum(np.round((t - secs) * 1e9), 999999999)
+    out["secs"] = secs.astype(np.uint32)
+    out["nsecs"] = nsecs.astype(np.uint32)
+    out["flen"] = len(frame)
+    if frame:
+        out["frame"] = frame
+    out["pose"] = poses8[:, 1:8]
+    return np.uint32(n).tobytes() + out.tobytes()
+
+
+def make_path(poses8, frame_id, stamp=None):
+    """(N, 8) [stamp s, x, y, z, qx, qy, qz, qw] -> a Path (a PackedPath: no PoseStamped objects are made)."""
+    return PackedPath(poses8, frame_id, stamp)
 
 
 def laserscan_to_numpy(msg):

@@ -10,13 +10,14 @@ import math
 import numpy as np
 import rospy
 import tf2_ros
-from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry, Path
 
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_rpy, yaw_from_quat
 from ezrassor_autonomy.localization.global_fusion import (BODY_RADIUS_M, FusionConfig, GlobalFusion,
                                                           latlon_to_local)
+from ezrassor_autonomy.visualization.trail import Trail
 
 
 class GlobalLocalizationNode:
@@ -47,8 +48,7 @@ class GlobalLocalizationNode:
         self.tf_pub = tf2_ros.TransformBroadcaster()
         self.odom_pub = rospy.Publisher("odometry/global", Odometry, queue_size=10)
         self.path_pub = rospy.Publisher("localization/path", Path, queue_size=1, latch=True)
-        self.path = Path()
-        self.path.header.frame_id = self.map_frame
+        self.trail = Trail(int(p("path_max_poses", 5000)))
         self._n = 0
         rospy.Subscriber("odometry/filtered", Odometry, self.on_odom, queue_size=20)
         if p("use_park_ranger", True):
@@ -85,13 +85,9 @@ class GlobalLocalizationNode:
         self.odom_pub.publish(out)
         self._n += 1
         if self._n % self.path_every == 0:
-            ps = PoseStamped()
-            ps.header = out.header
-            ps.pose = out.pose.pose
-            self.path.poses.append(ps)
-            self.path.poses = self.path.poses[-5000:]
-            self.path.header.stamp = msg.header.stamp
-            self.path_pub.publish(self.path)
+            q = out.pose.pose.orientation
+            if self.trail.add(stamp, (pose[0], pose[1], d["position"][2]), (q.x, q.y, q.z, q.w)):
+                self.path_pub.publish(rc.make_path(self.trail.poses(), self.map_frame, msg.header.stamp))
 
     def _fuse(self, stamp, xy, cov, source):
         cov = np.asarray(cov, dtype=float)

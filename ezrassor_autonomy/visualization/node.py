@@ -9,36 +9,25 @@ import rospy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 
+from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_rpy, quat_multiply
+from ezrassor_autonomy.visualization.trail import Trail
 
 
 class PathRecorder:
-    """Odometry -> decimated Path (by distance), bounded length."""
+    """Odometry -> Path decimated by distance, in a preallocated ring (visualization/trail.py): flat memory."""
 
     def __init__(self, in_topic, out_topic, min_step_m, max_poses):
-        self.min_step = min_step_m
-        self.max_poses = max_poses
-        self.path = Path()
+        self.trail = Trail(max_poses, min_step_m)
         self.pub = rospy.Publisher(out_topic, Path, queue_size=1, latch=True)
         self.last_odom = None
         rospy.Subscriber(in_topic, Odometry, self.on_odom, queue_size=10)
 
     def on_odom(self, msg):
         self.last_odom = msg
-        p = msg.pose.pose.position
-        if not all(math.isfinite(v) for v in (p.x, p.y, p.z)):
-            return
-        if self.path.poses:
-            q = self.path.poses[-1].pose.position
-            if msg.header.stamp < self.path.poses[-1].header.stamp:      # time jumped back: new run
-                self.path.poses = []
-            elif math.hypot(p.x - q.x, p.y - q.y) < self.min_step:
-                return
-        ps = PoseStamped(header=msg.header, pose=msg.pose.pose)
-        self.path.poses.append(ps)
-        del self.path.poses[:-self.max_poses]
-        self.path.header = msg.header
-        self.pub.publish(self.path)
+        p, o = msg.pose.pose.position, msg.pose.pose.orientation
+        if self.trail.add(msg.header.stamp.to_sec(), (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)):
+            self.pub.publish(rc.make_path(self.trail.poses(), msg.header.frame_id, msg.header.stamp))
 
 
 class HeadingArrow:
