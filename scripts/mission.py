@@ -38,6 +38,8 @@ def parse_args(argv):
     ap.add_argument("--park-ranger", action="store_true", help="also run Park Ranger (slower)")
     ap.add_argument("--launch-arg", action="append", default=[], metavar="NAME:=VALUE",
                     help="extra roslaunch argument for mission.launch")
+    ap.add_argument("--max-goal-resends", type=int, default=5,
+                    help="times the goal is sent again when the navigator loses it (its node restarted)")
     ap.add_argument("--quiet", action="store_true", help="only the final summary")
     ap.add_argument("--true-tolerance", type=float, default=1.0,
                     help="m: the run succeeds when the navigator reports arrival AND the ground-truth distance to "
@@ -150,7 +152,11 @@ def main(argv=None):
     ns = "ezrassor1"
     # the goal goes through the navigate_to_goal action below only: also passing goal_x to mission.launch latched
     # it on /move_base_simple/goal, and when that copy arrived after the action goal it cancelled the action
-    launch_args = [f"world:={args.world}", f"seed:={args.seed}",
+    # spawn at the world's own start (mission.launch's default is course50's); a --launch-arg spawn_x:= wins
+    sx, sy, syaw = (tuple(spec.start) + (0.0, 0.0, 0.0))[:3]
+    spawn = [f"spawn_x:={sx}", f"spawn_y:={sy}", f"spawn_yaw:={syaw}"]
+    spawn = [a for a in spawn if not any(x.startswith(a.split(":=")[0] + ":=") for x in args.launch_arg)]
+    launch_args = [f"world:={args.world}", f"seed:={args.seed}", *spawn,
                    f"ns:={ns}", f"record:={'false' if args.no_record else 'true'}",
                    f"bag:={os.path.join(run_dir, 'mission.bag')}",
                    f"park_ranger:={'true' if args.park_ranger else 'false'}", *args.launch_arg]
@@ -207,6 +213,7 @@ def main(argv=None):
 def run(args, ns, goal, launch, wall0):
     import actionlib
     import rospy
+    from actionlib_msgs.msg import GoalStatus
     from geometry_msgs.msg import PoseStamped
 
     from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal, NavigateToGoalResult
@@ -235,15 +242,27 @@ def run(args, ns, goal, launch, wall0):
     target.header.stamp = rospy.Time.now()
     target.pose.position.x, target.pose.position.y = goal
     target.pose.orientation.w = 1.0
-    client.send_goal(NavigateToGoalGoal(target=target, tolerance=0.0, timeout=args.timeout))
+    goal_msg = NavigateToGoalGoal(target=target, tolerance=0.0, timeout=args.timeout)
+    client.send_goal(goal_msg)
     t_start = rospy.Time.now().to_sec()
     last_print = -1e9
     result = None
+    resends = 0
     while not rospy.is_shutdown():
         if launch.poll() is not None:
             print("[mission] roslaunch exited during the run; see roslaunch.log")
             break
         if client.wait_for_result(rospy.Duration(0.5)):
+            if client.get_state() == GoalStatus.LOST and resends < args.max_goal_resends:
+                # the server forgot the goal (the navigation node was restarted, e.g. respawned): send it again
+                resends += 1
+                print(f"[mission] the navigator lost the goal (restarted?): sending it again ({resends}/"
+                      f"{args.max_goal_resends})", flush=True)
+                if client.wait_for_server(rospy.Duration(60.0)):
+                    target.header.stamp = rospy.Time.now()
+                    client.send_goal(goal_msg)
+                    continue
+                print("[mission] navigate_to_goal action server did not come back in 60 s")
             result = client.get_result()
             break
         now = rospy.Time.now().to_sec()
@@ -263,7 +282,7 @@ def run(args, ns, goal, launch, wall0):
                 line += f"  state {mon.status.state_name}"
             line += f"  (RTF {(now - t_start) / max(1e-3, time.time() - wall0):.2f})"
             print(line, flush=True)
-    out = {"_monitor": mon, "sim_s": round(rospy.Time.now().to_sec() - t_start, 1)}
+    out = {"_monitor": mon, "sim_s": round(rospy.Time.now().to_sec() - t_start, 1), "goal_resends": resends}
     if result is not None:
         names = {NavigateToGoalResult.REACHED: "reached", NavigateToGoalResult.UNREACHABLE: "unreachable",
                  NavigateToGoalResult.CANCELLED: "cancelled", NavigateToGoalResult.TIMED_OUT: "timed_out",
@@ -272,7 +291,7 @@ def run(args, ns, goal, launch, wall0):
                    NavigateToGoalResult.REACHED, path_length_m=round(result.path_length, 2),
                    final_distance_estimated_m=round(result.final_distance, 3), message=result.message)
     else:
-        out["outcome"] = "no_result"
+        out["outcome"] = "lost" if client.get_state() == GoalStatus.LOST else "no_result"
     return out
 
 
