@@ -28,6 +28,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, Imu, JointState, PointCloud2
 from std_msgs.msg import Float32
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_sim_bullet import sensors
 from ezrassor_sim_bullet.terrain_gen import make_world
@@ -305,7 +306,7 @@ class SimBridge:
 
 
 def main():
-    rospy.init_node("sim_bridge")
+    master_reconnect.init_node("sim_bridge")
     try:
         bridge = SimBridge()
     except (ValueError, FileNotFoundError, OSError) as exc:

@@ -11,6 +11,7 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import CameraInfo, Image, Imu, NavSatFix, NavSatStatus
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert
 from ezrassor_autonomy.geometry import quat_from_rpy, rotation_matrix
 from ezrassor_autonomy.msg import CosmicGpsFix
@@ -154,6 +155,6 @@ class CosmicGpsNode:
 
 
 def main():
-    rospy.init_node("cosmic_gps")
+    master_reconnect.init_node("cosmic_gps")
     CosmicGpsNode()
     rospy.spin()

@@ -13,6 +13,7 @@ import tf2_ros
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry, Path
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_rpy, yaw_from_quat
 from ezrassor_autonomy.localization.global_fusion import (BODY_RADIUS_M, FusionConfig, GlobalFusion,
@@ -130,6 +131,6 @@ class GlobalLocalizationNode:
 
 
 def main():
-    rospy.init_node("global_localization")
+    master_reconnect.init_node("global_localization")
     GlobalLocalizationNode()
     rospy.spin()

@@ -19,6 +19,7 @@ import rospy
 import tf2_ros
 from sensor_msgs.msg import CameraInfo, Image, Imu, LaserScan, PointCloud2
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_matrix, rotation_matrix
 from ezrassor_autonomy.obstacle_detection.core import ObstacleConfig, ObstacleDetector, level_pose
@@ -199,7 +200,7 @@ class ObstacleDetectionNode:
 
 
 def main():
-    rospy.init_node(NODE)
+    master_reconnect.init_node(NODE)
     try:
         ObstacleDetectionNode()
     except ValueError as exc:

@@ -22,6 +22,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu
 
 from ezrassor_autonomy import geometry as geo
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.odometry import ekf as E
 
@@ -205,7 +206,7 @@ class EkfNode:
 
 
 def main():
-    rospy.init_node("ekf_localization")
+    master_reconnect.init_node("ekf_localization")
     try:
         EkfNode()
     except ValueError as exc:

@@ -22,6 +22,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import String
 
 from ezrassor_autonomy import geometry as geo
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.odometry import visual_odometry as V
 
@@ -136,7 +137,7 @@ class VoNode:
 
 
 def main():
-    rospy.init_node("visual_odometry")
+    master_reconnect.init_node("visual_odometry")
     try:
         VoNode()
     except ValueError as exc:

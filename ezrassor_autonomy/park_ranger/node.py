@@ -19,6 +19,7 @@ from nav_msgs.msg import OccupancyGrid, Odometry
 from sensor_msgs.msg import CameraInfo, Image, PointCloud2
 from std_msgs.msg import Bool
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_rpy, rpy_from_quat
 from ezrassor_autonomy.park_ranger.filter import ParkRanger, ParkRangerConfig
@@ -243,7 +244,7 @@ class ParkRangerNode:
 
 
 def main():
-    rospy.init_node("park_ranger")
+    master_reconnect.init_node("park_ranger")
     try:
         ParkRangerNode()
     except ValueError as exc:

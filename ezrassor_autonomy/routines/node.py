@@ -16,6 +16,7 @@ from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float32, Int8, String
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy.geometry import yaw_from_quat
 from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal, NavigateToGoalResult
 from ezrassor_autonomy.routines.machine import RoutineConfig, RoutineMachine
@@ -183,5 +184,5 @@ class RoutinesNode:
 
 
 def main():
-    rospy.init_node("routines")
+    master_reconnect.init_node("routines")
     RoutinesNode().run()

@@ -11,6 +11,7 @@ import time
 import rospy
 from sensor_msgs.msg import Joy
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy.teleop.joystick import AutorepeatClock, JoystickState, JsStreamDecoder
 
 
@@ -113,5 +114,5 @@ class JoystickNode:
 
 
 def main():
-    rospy.init_node("joystick")
+    master_reconnect.init_node("joystick")
     JoystickNode().run()

@@ -15,6 +15,7 @@ import tty
 import rospy
 from std_msgs.msg import Int8
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy.teleop.keyboard import HELP, KeyboardTeleop, parse_keys
 from ezrassor_autonomy.teleop.translator import TOGGLE_NAMES
 from ezrassor_autonomy.teleop.translator_node import make_publishers, publish_command
@@ -62,7 +63,7 @@ def run(fd):
 
 
 def main():
-    rospy.init_node("keyboard_teleop")
+    master_reconnect.init_node("keyboard_teleop")
     if not sys.stdin.isatty():
         rospy.logerr("keyboard_teleop needs a terminal on stdin: run it with `rosrun ezrassor_autonomy "
                      "keyboard_teleop` in a terminal (not from a launch file without a tty)")

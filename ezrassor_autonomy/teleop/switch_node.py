@@ -11,6 +11,7 @@ import rospy
 from geometry_msgs.msg import Twist
 from std_msgs.msg import Float32, String
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy.teleop.switch import AUTO, MANUAL, CommandSwitch
 
 ACTUATORS = ("front_arm", "back_arm", "front_drum", "back_drum")
@@ -72,6 +73,6 @@ class SwitchNode:
 
 
 def main():
-    rospy.init_node("cmd_switch")
+    master_reconnect.init_node("cmd_switch")
     SwitchNode()
     rospy.spin()

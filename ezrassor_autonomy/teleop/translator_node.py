@@ -9,6 +9,7 @@ from geometry_msgs.msg import Twist
 from sensor_msgs.msg import Joy
 from std_msgs.msg import Float32, Int8
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy.teleop.translator import JoyTranslator, TranslatorConfig
 
 ACTUATORS = ("front_arm", "back_arm", "front_drum", "back_drum")
@@ -54,6 +55,6 @@ class TranslatorNode:
 
 
 def main():
-    rospy.init_node("joy_translator")
+    master_reconnect.init_node("joy_translator")
     TranslatorNode()
     rospy.spin()

@@ -18,6 +18,8 @@ import threading
 
 import rospy
 
+from ezrassor_autonomy import master_reconnect
+
 MODES = ("pass", "drop", "freeze", "delay", "flood", "nan")
 
 
@@ -127,7 +129,7 @@ def main():
     import roslib.message
     from std_msgs.msg import String
 
-    rospy.init_node("fault_injector")
+    master_reconnect.init_node("fault_injector")
     msg_class = roslib.message.get_message_class(rospy.get_param("~type"))
     if msg_class is None:
         raise SystemExit(f"fault_injector: unknown message type {rospy.get_param('~type')!r}")

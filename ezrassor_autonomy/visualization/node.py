@@ -9,6 +9,7 @@ import rospy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry, Path
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import quat_from_rpy, quat_multiply
 from ezrassor_autonomy.visualization.trail import Trail
@@ -49,7 +50,7 @@ class HeadingArrow:
 
 
 def main():
-    rospy.init_node("rviz_helpers")
+    master_reconnect.init_node("rviz_helpers")
     step = float(rospy.get_param("~min_step_m", 0.1))
     n = int(rospy.get_param("~max_poses", 20000))
     PathRecorder("ground_truth/odom", "ground_truth/path", step, n)
