@@ -30,6 +30,7 @@ import tf2_ros
 from geometry_msgs.msg import Point, PoseStamped, Twist
 from sensor_msgs.msg import Imu, LaserScan
 
+from ezrassor_autonomy import master_reconnect
 from ezrassor_autonomy import ros_convert as rc
 from ezrassor_autonomy.geometry import rotation_matrix, yaw_from_quat
 from ezrassor_autonomy.msg import (NavigateToGoalAction, NavigateToGoalFeedback, NavigateToGoalResult,
@@ -393,5 +394,5 @@ class NavigationNode:
 
 
 def main():
-    rospy.init_node(NODE)
+    master_reconnect.init_node(NODE)
     NavigationNode().spin()
