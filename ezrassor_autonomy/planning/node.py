@@ -36,6 +36,7 @@ from ezrassor_autonomy.geometry import rotation_matrix, yaw_from_quat
 from ezrassor_autonomy.msg import (NavigateToGoalAction, NavigateToGoalFeedback, NavigateToGoalResult,
                                    NavigationStatus)
 from ezrassor_autonomy.planning import wedge_bug as wb
+from ezrassor_autonomy.planning.stale_speed import stale_speed_scale
 
 NODE = "navigation"
 OUTCOME = {wb.REACHED: NavigateToGoalResult.REACHED, wb.UNREACHABLE: NavigateToGoalResult.UNREACHABLE,
@@ -57,11 +58,13 @@ class NavigationNode:
         self.warn_period = float(p("warn_period", 5.0))
         self.blind_nan_fraction = float(p("blind_nan_fraction", 0.9))
         self.stale_check_rate = float(p("stale_check_rate", 50.0))
+        self.slowdown_age = float(p("stale_slowdown_age", self.scan_timeout))
         self.time_jump_tolerance = float(p("time_jump_tolerance", 1.0))
         self.state_log_period = float(p("state_log_period", 60.0))
         self.lock = threading.RLock()
         self.scan = None            # (Scan without sensor pose, frame_id, stamp, NaN fraction of the beams)
         self.last_cmd_moving = False  # the last published command was not zero
+        self.last_cmd = (0.0, 0.0)    # the planner's last (v, w), before the stale-scan slowdown
         self.last_step_t = None
         self.goal_args = None       # ((x, y) in planning_frame, tolerance, timeout) of the last started goal
         self.imu = None             # (tilt rad, stamp)
@@ -143,10 +146,15 @@ class NavigationNode:
             with self.lock:
                 if self.active is None or not self.last_cmd_moving:
                     return
-                why = self.scan_problem(rospy.Time.now())
+                now = rospy.Time.now()
+                why = self.scan_problem(now)
                 if why:
                     self.publish_zero()
                     self.warn(f"holding still: {why}")
+                else:
+                    scale = self.stale_scale(now)
+                    if scale < 1.0:             # the scan is late: brake now, between control steps
+                        self.publish_cmd(*self.last_cmd, scale)
         except Exception as exc:  # never raise out of a timer
             rospy.logerr_throttle(self.warn_period, f"{NODE}: stale check failed: {exc!r}")
 
@@ -286,7 +294,20 @@ class NavigationNode:
     # ------------------------------------------------------------------ loop
     def publish_zero(self):
         self.last_cmd_moving = False
+        self.last_cmd = (0.0, 0.0)
         self.cmd_pub.publish(Twist())
+
+    def stale_scale(self, now):
+        """Speed factor for the latest scan's age (planning/stale_speed.py)."""
+        return stale_speed_scale((now - self.scan[2]).to_sec(), self.slowdown_age, self.scan_timeout)
+
+    def publish_cmd(self, v, w, scale=1.0):
+        tw = Twist()
+        tw.linear.x = v * scale
+        tw.angular.z = w * scale
+        self.last_cmd = (v, w)
+        self.last_cmd_moving = bool(tw.linear.x != 0.0 or tw.angular.z != 0.0)
+        self.cmd_pub.publish(tw)
 
     def step(self):
         with self.lock:
@@ -335,11 +356,7 @@ class NavigationNode:
                 return
             if cmd.state == wb.STOPPED_STALE:
                 self.warn(cmd.message)
-            tw = Twist()
-            tw.linear.x = cmd.v
-            tw.angular.z = cmd.w
-            self.last_cmd_moving = bool(cmd.v != 0.0 or cmd.w != 0.0)
-            self.cmd_pub.publish(tw)
+            self.publish_cmd(cmd.v, cmd.w, self.stale_scale(now))
             self.publish_status(cmd.state, cmd.message, pose, cmd)
             self.feedback(cmd.state)
 

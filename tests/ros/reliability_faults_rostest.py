@@ -35,8 +35,9 @@ from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal  # no
 from ezrassor_autonomy.tools.fault_injector import FaultRelay  # noqa: E402
 
 # Sim-time bound from the fault's onset to the rover standing still (ground truth), issue 8's 0.5 s plus margin:
-# the stop path is scan_timeout 0.25 s after the last good frame (taken 0-0.1 s before the onset at 10 Hz), the
-# navigator's 50 Hz watchdog (<= 0.02 s), cmd_switch (<= 0.05 s at 20 Hz), then braking from 0.4 m/s
+# the stop path is the navigator's speed ramp from stale_slowdown_age 0.15 s to scan_timeout 0.25 s after the last
+# good frame (taken 0-0.1 s before the onset at 10 Hz; braking starts at the ramp), its 50 Hz watchdog (<= 0.02 s),
+# cmd_switch, then braking from 0.4 m/s
 # (ground-truth speed < 0.03 m/s; see docs/RELIABILITY.md for the measured split). The margin of 0.15 s covers
 # one 10 Hz camera period of phase plus the 50 Hz ground-truth and 0.02 s polling granularity of this monitor.
 STOP_GOAL_S = 0.5
@@ -147,14 +148,16 @@ class Faults(unittest.TestCase):
                     total += 1
                     addr, port = socks[inode]
                     if addr not in LOOPBACK4 | LOOPBACK6:
-                        # Known, not ours: roscpp (robot_state_publisher, C++) binds its TCPROS server to
-                        # INADDR_ANY whatever ROS_IP says; counted in the figures, not asserted.
-                        (bad if exe.startswith("python") else known).append(
+                        # Known, not ours: rosout (ros_comm's log aggregator, roscpp, started by roslaunch) binds
+                        # its TCPROS server to INADDR_ANY whatever ROS_IP says; counted, not asserted. Every other
+                        # process (the master, every node of the stack, robot_state_publisher included: ours,
+                        # rospy, since issue 8) must listen on loopback only.
+                        (known if name == "/rosout" else bad).append(
                             f"{name} (pid {pid}, {exe}) listens on {addr}:{port}")
-        self.fig.update(listening_sockets_checked=total, listening_sockets_non_loopback_rospy=len(bad),
-                        listening_sockets_non_loopback_roscpp=len(known), processes_checked=len(pids))
+        self.fig.update(listening_sockets_checked=total, listening_sockets_non_loopback=len(bad),
+                        listening_sockets_non_loopback_rosout=len(known), processes_checked=len(pids))
         if known:
-            rospy.logwarn(f"known: roscpp sockets on all interfaces: {known}")
+            rospy.logwarn(f"known: rosout (roscpp) sockets on all interfaces: {known}")
         self.assertGreaterEqual(total, len(pids), "expected at least one listening socket per node")
         self.assertEqual(bad, [])
 
