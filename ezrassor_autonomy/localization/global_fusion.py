@@ -109,8 +109,10 @@ class GlobalFusion:
         cov = np.asarray(cov, dtype=float).reshape(2, 2)
         if not (np.all(np.isfinite(xy)) and np.all(np.isfinite(cov))):
             return self._reject("fix or covariance is not finite")
-        if np.any(np.linalg.eigvalsh(0.5 * (cov + cov.T)) <= 0):
-            return self._reject("fix covariance is not positive definite")
+        with np.errstate(over="ignore", invalid="ignore"):
+            eig = np.linalg.eigvalsh(0.5 * (cov + cov.T)) if np.all(np.abs(cov) < 1e150) else np.array([np.nan])
+        if not (np.all(np.isfinite(eig)) and np.all(eig > 0)):
+            return self._reject("fix covariance is not positive definite (or too large to use)")
         if self._times and stamp < self._times[-1] - self.cfg.max_fix_age_s:
             return self._reject(f"fix is older than {self.cfg.max_fix_age_s:.1f} s")
         p = self.odometry_at(stamp)
@@ -121,16 +123,20 @@ class GlobalFusion:
         pred = np.array([c * p[0] - s * p[1] + tx, s * p[0] + c * p[1] + ty])
         H = np.array([[1.0, 0.0, -s * p[0] - c * p[1]],
                       [0.0, 1.0, c * p[0] - s * p[1]]])
-        nu = xy - pred
-        S = H @ self.P @ H.T + cov
-        m2 = float(nu @ np.linalg.solve(S, nu))
-        if m2 > self.cfg.gate_chi2:
-            return self._reject(f"Mahalanobis distance^2 {m2:.1f} > gate {self.cfg.gate_chi2:.1f}", m2, nu)
-        K = self.P @ H.T @ np.linalg.inv(S)
-        self.state = self.state + K @ nu
-        self.state[2] = float(wrap_angle(self.state[2]))
-        I_KH = np.eye(3) - K @ H
-        self.P = I_KH @ self.P @ I_KH.T + K @ cov @ K.T      # Joseph form: stays symmetric PD
+        with np.errstate(over="ignore", invalid="ignore"):
+            nu = xy - pred
+            S = H @ self.P @ H.T + cov
+            m2 = float(nu @ np.linalg.solve(S, nu)) if np.all(np.isfinite(S)) else math.inf
+            if not m2 <= self.cfg.gate_chi2:        # also NaN / inf (an overflowing fix far from the prediction)
+                return self._reject(f"Mahalanobis distance^2 {m2:.1f} > gate {self.cfg.gate_chi2:.1f}", m2, nu)
+            K = self.P @ H.T @ np.linalg.inv(S)
+            state = self.state + K @ nu
+            state[2] = float(wrap_angle(state[2]))
+            I_KH = np.eye(3) - K @ H
+            P = I_KH @ self.P @ I_KH.T + K @ cov @ K.T      # Joseph form: stays symmetric PD
+        if not (np.all(np.isfinite(state)) and np.all(np.isfinite(P))):
+            return self._reject("fix is numerically unusable (the update overflowed)", m2, nu)
+        self.state, self.P = state, P
         self.accepted += 1
         return FixResult(True, m2, "", nu)
 

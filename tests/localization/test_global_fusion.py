@@ -114,3 +114,21 @@ def test_odometry_reset_keeps_the_map_pose_continuous():
     np.testing.assert_allclose(after, before, atol=1e-9)
     f.add_odometry(5.1, 0.05, 0.0, 0.0)                   # then it goes on as usual
     assert f.resets == 1
+
+
+def test_fix_with_an_overflowing_covariance_is_rejected_and_the_state_stays_finite():
+    # found by the property test at 200 examples: 0.5 * (cov + cov.T) overflowed to inf, eigvalsh gave NaN, the
+    # "not positive definite" check passed, and the update made map->odom NaN
+    g = GlobalFusion()
+    g.add_odometry(0.0, 0.0, 0.0, 0.0)
+    g.add_odometry(0.1, 0.01, 0.0, 0.0)
+    for cov in ([1e308, 1e308, 1e308, 1e308], [1e308, -1e308, -1e308, 1e308], [1e200, 0.0, 0.0, 1e200]):
+        for xy in ([0.5, 0.0], [1e300, -1e300]):
+            r = g.add_fix(0.1, xy, cov)
+            assert not r.accepted and r.reason
+            state, P = g.map_to_odom()
+            assert np.all(np.isfinite(state)) and np.all(np.isfinite(P))
+    r = g.add_fix(0.1, [1e300, 0.0], [0.25, 0.0, 0.0, 0.25])     # finite cov, absurd fix: gated, not NaN
+    assert not r.accepted
+    assert g.add_fix(0.1, [0.05, 0.0], [0.25, 0.0, 0.0, 0.25]).accepted
+    assert np.all(np.isfinite(g.map_to_odom()[0]))
