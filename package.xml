@@ -26,7 +26,6 @@
   <exec_depend>actionlib</exec_depend>
   <exec_depend>tf2_ros</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
-  <exec_depend>robot_state_publisher</exec_depend>
 
   <test_depend>rostest</test_depend>
 </package>

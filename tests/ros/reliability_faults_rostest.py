@@ -148,10 +148,11 @@ class Faults(unittest.TestCase):
                     total += 1
                     addr, port = socks[inode]
                     if addr not in LOOPBACK4 | LOOPBACK6:
-                        # Known, not ours: rosout (ros_comm's log aggregator, roscpp, started by roslaunch) binds
-                        # its TCPROS server to INADDR_ANY whatever ROS_IP says; counted, not asserted. Every other
-                        # process (the master, every node of the stack, robot_state_publisher included: ours,
-                        # rospy, since issue 8) must listen on loopback only.
+                        # Every process (the master, every node of the stack, robot_state_publisher included:
+                        # ours, rospy, since issue 8) must listen on loopback only. Known, not ours: rosout
+                        # (ros_comm's log aggregator, roscpp) binds its TCPROS server to INADDR_ANY whatever ROS_IP
+                        # says; roslaunch starts it with a master of its own (rostest starts none, so it is not
+                        # among the processes here); counted, not asserted.
                         (known if name == "/rosout" else bad).append(
                             f"{name} (pid {pid}, {exe}) listens on {addr}:{port}")
         self.fig.update(listening_sockets_checked=total, listening_sockets_non_loopback=len(bad),

@@ -1,0 +1,221 @@
+"""The kinematic tree of a URDF: joints and the transform each one makes at a joint position (no ROS).
+
+The pure core of our robot_state_publisher (robot_model/node.py). The URDF XML is parsed with xml.etree (no
+pickle, no eval); a malformed description raises ValueError with a message naming what is wrong.
+
+Joint types: fixed, continuous, revolute, prismatic. floating and planar joints are kept at their origin (what
+kdl_parser, under the roscpp robot_state_publisher, does too). <mimic> joints follow their leader:
+position = multiplier * leader + offset.
+
+A joint's transform is parent frame -> child frame: origin (xyz, fixed-axis rpy), then the motion about / along the
+unit axis (default 1 0 0): translation t, rotation quaternion q (x, y, z, w) as in geometry_msgs.
+"""
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ezrassor_autonomy.geometry import quat_from_rpy, quat_multiply, rotation_matrix, transform_matrix
+
+MOVING = ("continuous", "revolute", "prismatic")
+STATIC = ("fixed", "floating", "planar")
+TYPES = MOVING + STATIC
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    type: str
+    parent: str
+    child: str
+    xyz: np.ndarray = field(repr=False)
+    rpy: np.ndarray = field(repr=False)
+    axis: np.ndarray = field(repr=False)
+    mimic: tuple = None                   # (leader joint, multiplier, offset) or None
+
+    @property
+    def moving(self):
+        return self.type in MOVING
+
+    def transform(self, position=0.0):
+        """(translation (3,), quaternion (4,) x y z w) of child in parent at `position` (rad or m)."""
+        q0 = quat_from_rpy(*self.rpy)
+        if not self.moving:
+            return self.xyz.copy(), q0
+        position = float(position)
+        if not math.isfinite(position):
+            raise ValueError(f"joint {self.name}: position {position} is not finite")
+        if self.type == "prismatic":
+            return self.xyz + rotation_matrix(q0) @ (self.axis * position), q0
+        h = 0.5 * position
+        qa = np.concatenate([self.axis * math.sin(h), [math.cos(h)]])
+        q = quat_multiply(q0, qa)
+        return self.xyz.copy(), q / np.linalg.norm(q)
+
+
+def _floats(text, n, what, default):
+    if text is None:
+        return np.array(default, dtype=float)
+    parts = text.split()
+    try:
+        vals = np.array([float(p) for p in parts], dtype=float)
+    except ValueError:
+        raise ValueError(f"{what}: {text!r} is not {n} numbers") from None
+    if vals.shape != (n,):
+        raise ValueError(f"{what}: {text!r} is not {n} numbers")
+    if not np.all(np.isfinite(vals)):
+        raise ValueError(f"{what}: {text!r} is not finite")
+    return vals
+
+
+def _attr(elem, key, what):
+    val = elem.get(key) if elem is not None else None
+    if not val:
+        raise ValueError(f"{what}: missing '{key}'")
+    return val
+
+
+class UrdfTree:
+    """Links and joints of a URDF, checked to be one tree (one root, each link with at most one parent)."""
+
+    def __init__(self, robot_name, links, joints):
+        self.name = robot_name
+        self.links = list(links)
+        self.joints = dict(joints)        # name -> Joint, in document order
+        self.parent_joint = {j.child: j for j in self.joints.values()}
+        roots = [l for l in self.links if l not in self.parent_joint]
+        if len(roots) != 1:
+            raise ValueError(f"URDF {robot_name!r}: expected one root link, found {len(roots)}: {roots}")
+        self.root = roots[0]
+        for link in self.links:           # every link reaches the root: no cycles
+            seen, cur = set(), link
+            while cur in self.parent_joint:
+                if cur in seen:
+                    raise ValueError(f"URDF {robot_name!r}: joints form a cycle through link {cur!r}")
+                seen.add(cur)
+                cur = self.parent_joint[cur].parent
+        for j in self.joints.values():
+            if j.mimic is not None and j.mimic[0] not in self.joints:
+                raise ValueError(f"joint {j.name}: mimics unknown joint {j.mimic[0]!r}")
+
+    # ---- parsing
+    @classmethod
+    def from_string(cls, text):
+        if not isinstance(text, (str, bytes)) or not text.strip():
+            raise ValueError("URDF: empty robot description")
+        try:
+            root = ET.fromstring(text)
+        except ET.ParseError as e:
+            raise ValueError(f"URDF: not well-formed XML ({e})") from None
+        if root.tag != "robot":
+            raise ValueError(f"URDF: the root element is <{root.tag}>, not <robot>")
+        name = root.get("name", "")
+        links = []
+        for l in root.findall("link"):
+            ln = _attr(l, "name", "URDF <link>")
+            if ln in links:
+                raise ValueError(f"URDF: link {ln!r} defined twice")
+            links.append(ln)
+        if not links:
+            raise ValueError("URDF: no <link>")
+        joints, children = {}, set()
+        for j in root.findall("joint"):
+            jn = _attr(j, "name", "URDF <joint>")
+            what = f"joint {jn}"
+            if jn in joints:
+                raise ValueError(f"URDF: joint {jn!r} defined twice")
+            jt = _attr(j, "type", what)
+            if jt not in TYPES:
+                raise ValueError(f"{what}: unknown type {jt!r} (one of {', '.join(TYPES)})")
+            parent = _attr(j.find("parent"), "link", f"{what} <parent>")
+            child = _attr(j.find("child"), "link", f"{what} <child>")
+            for ln in (parent, child):
+                if ln not in links:
+                    raise ValueError(f"{what}: link {ln!r} is not defined")
+            if child in children:
+                raise ValueError(f"{what}: link {child!r} already has a parent joint")
+            if parent == child:
+                raise ValueError(f"{what}: parent and child are both {child!r}")
+            children.add(child)
+            origin = j.find("origin")
+            xyz = _floats(origin.get("xyz") if origin is not None else None, 3, f"{what} origin xyz", [0, 0, 0])
+            rpy = _floats(origin.get("rpy") if origin is not None else None, 3, f"{what} origin rpy", [0, 0, 0])
+            axis_el = j.find("axis")
+            axis = _floats(axis_el.get("xyz") if axis_el is not None else None, 3, f"{what} axis", [1, 0, 0])
+            norm = float(np.linalg.norm(axis))
+            if jt in MOVING and norm < 1e-9:
+                raise ValueError(f"{what}: zero axis")
+            axis = axis / norm if norm > 0 else axis
+            mimic = None
+            m = j.find("mimic")
+            if m is not None:
+                try:
+                    mult, off = float(m.get("multiplier", 1.0)), float(m.get("offset", 0.0))
+                except ValueError:
+                    raise ValueError(f"{what}: bad <mimic> multiplier/offset") from None
+                if not (math.isfinite(mult) and math.isfinite(off)):
+                    raise ValueError(f"{what}: <mimic> multiplier/offset not finite")
+                mimic = (_attr(m, "joint", f"{what} <mimic>"), mult, off)
+            joints[jn] = Joint(jn, jt, parent, child, xyz, rpy, axis, mimic)
+        return cls(name, links, joints)
+
+    @classmethod
+    def from_file(cls, path):
+        with open(path, "rb") as fh:
+            return cls.from_string(fh.read())
+
+    # ---- queries
+    @property
+    def fixed_joints(self):
+        return [j for j in self.joints.values() if not j.moving]
+
+    @property
+    def moving_joints(self):
+        return [j for j in self.joints.values() if j.moving]
+
+    @property
+    def actuated_joints(self):
+        """Moving joints whose position comes from joint_states (mimic joints follow their leader)."""
+        return [j for j in self.moving_joints if j.mimic is None]
+
+    def position_of(self, joint, positions):
+        """Position of a moving joint from {name: position}; None if unknown (a mimic joint uses its leader)."""
+        if joint.mimic is not None:
+            leader, mult, off = joint.mimic
+            p = positions.get(leader)
+            return None if p is None else mult * p + off
+        return positions.get(joint.name)
+
+    def transforms(self, joints, positions=None):
+        """[(joint, translation, quaternion)] for `joints` at `positions`; a moving joint without a position is
+        left out."""
+        positions = positions or {}
+        out = []
+        for j in joints:
+            p = self.position_of(j, positions) if j.moving else 0.0
+            if p is None:
+                continue
+            t, q = j.transform(p)
+            out.append((j, t, q))
+        return out
+
+    def link_pose(self, link, positions=None):
+        """4x4 transform of `link` in the root frame (moving joints without a position at 0)."""
+        if link not in self.links:
+            raise ValueError(f"unknown link {link!r}")
+        positions = positions or {}
+        m = np.eye(4)
+        cur = link
+        while cur in self.parent_joint:
+            j = self.parent_joint[cur]
+            p = (self.position_of(j, positions) or 0.0) if j.moving else 0.0
+            m = transform_matrix(*j.transform(p)) @ m
+            cur = j.parent
+        return m
+
+
+def frame_prefix(prefix):
+    """'ezrassor1' or '/ezrassor1/' -> 'ezrassor1/'; '' or '/' -> '' (tf2 frame ids have no leading slash)."""
+    prefix = (prefix or "").strip().strip("/")
+    return prefix + "/" if prefix else ""
