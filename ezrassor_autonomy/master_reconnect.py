@@ -7,7 +7,8 @@ publishers, and the parameter server is empty.
 
 `init_node(name, **kwargs)` calls `rospy.init_node` and starts a `MasterWatcher` daemon thread. The watcher polls the
 master's pid every `~master_check_period` seconds (private parameter, default 1.0; wall clock, so a dead /clock does
-not stop it). When the pid changes, or the master answers again after being unreachable, it
+not stop it). When the pid changes, the master answers again after being unreachable, or it no longer knows this
+node (a restart within one period that kept the pid, as in a container), it
   1. restores the parameters of the start-up snapshot (the whole tree, read right after init) that the new master
      lacks; nothing the new master already has is overwritten (nor a scalar replaced by a namespace),
   2. re-registers every publisher, subscriber and service of this node, and hands each subscriber the new master's
@@ -95,6 +96,7 @@ class MasterWatcher:
         self.snapshot = None          # name -> value, the parameter tree at start-up
         self.pid = None               # master pid last seen
         self.reachable = None         # None before the first poll
+        self.known = False            # the master has listed this node (lookupNode) at least once
         self.reconnects = 0
         self.last_report = None
         self._stop = threading.Event()
@@ -140,16 +142,28 @@ class MasterWatcher:
         if old_pid is None:               # first contact: rospy registers by itself
             return None
         if pid == old_pid and was_reachable:
-            return None
-        return self.reconnect(master, old_pid, pid)
+            # same pid, never unreachable in between: a restart faster than a poll period that reused the pid
+            # (a container whose master is always pid N) shows as a master that no longer knows this node
+            known = self._value_or_none(master.lookupNode(self.caller_id, self.caller_id))
+            if known:
+                self.known = True
+                return None
+            if not self.known:            # not registered yet (start-up): nothing lost
+                return None
+            return self.reconnect(master, old_pid, pid, "forgot this node")
+        return self.reconnect(master, old_pid, pid, "restarted" if pid != old_pid else "reachable again")
 
-    def reconnect(self, master, old_pid, pid):
+    @staticmethod
+    def _value_or_none(reply):
+        return reply[2] if reply[0] == 1 else None
+
+    def reconnect(self, master, old_pid, pid, what="restarted"):
         n_params = self.restore_params(master)
         n_pub, n_sub, n_srv = self.reregister(master)
         self.reconnects += 1
+        self.known = True
         self.last_report = dict(old_pid=old_pid, pid=pid, publishers=n_pub, subscribers=n_sub, services=n_srv,
-                                parameters=n_params, time=time.time())
-        what = "restarted" if pid != old_pid else "reachable again"
+                                parameters=n_params, time=time.time(), what=what)
         rospy.logwarn(f"master {what} (pid {old_pid} -> {pid}): re-registered {n_pub} publishers, {n_sub} "
                       f"subscribers, {n_srv} services, restored {n_params} parameters")
         return self.last_report
