@@ -23,7 +23,6 @@ import json
 import math
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -34,6 +33,7 @@ sys.path.insert(0, HERE)
 sys.path.insert(0, ROOT)
 
 from _common import write_result  # noqa: E402
+from ezrassor_autonomy.tools.processes import free_port, stop_group  # noqa: E402
 
 OUT = os.path.join(ROOT, "build", "bench")
 ROVER_HALF_WIDTH_M = 0.3       # ground-truth base_link closer than this to a boulder's footprint = a collision
@@ -192,11 +192,7 @@ def master_restart():
                    master_restart_new_subscriber_msgs_in_5s=_count(l2),
                    master_restart_publishers_known_to_new_master=nodes_known)
     finally:
-        for p in procs:
-            try:
-                os.killpg(p.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        stop_group(procs, grace_s=0.0)
     # roslaunch that started its own master: the master killed -> roslaunch ends the whole launch
     launch = os.path.join(work, "one_node.launch")
     with open(launch, "w") as fh:
@@ -218,21 +214,12 @@ def master_restart():
         except subprocess.TimeoutExpired:
             out, ended = "", False
     finally:
-        try:
-            os.killpg(rl.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
+        stop_group(rl, grace_s=0.0)
     fig["master_restart_roslaunch_ends_when_its_master_dies"] = bool(ended and "REQUIRED process [master]" in out)
     return fig
 
 
 # ------------------------------------------------------------------------------------------------------ soak
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def proc_sample(pid):
     """(rss MiB, cpu seconds) of a pid, or None."""
     try:
@@ -329,11 +316,7 @@ def soak(world, seed, length_m, radius_m, leg_timeout, route, world_args=None):
         fig.update(_planner_sizes(os.path.join(run_dir, "ros_home", "log")))
         return fig
     finally:
-        try:
-            os.killpg(launch.pid, signal.SIGINT)
-            launch.wait(timeout=30)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            os.killpg(launch.pid, signal.SIGKILL)
+        stop_group(launch, grace_s=30.0)
         log.close()
 
 

@@ -10,8 +10,6 @@ import argparse
 import json
 import math
 import os
-import signal
-import socket
 import subprocess
 import sys
 import time
@@ -19,11 +17,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from ezrassor_autonomy.tools.processes import free_port, stop_group  # noqa: E402
 
 
 def parse_args(argv):
@@ -172,11 +166,7 @@ def main(argv=None):
     except KeyboardInterrupt:
         summary["outcome"] = "interrupted"
     finally:
-        try:
-            os.killpg(launch.pid, signal.SIGINT)
-            launch.wait(timeout=30)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            os.killpg(launch.pid, signal.SIGKILL)
+        stop_group(launch, grace_s=30.0)
         log.close()
     mon = summary.pop("_monitor", None)
     summary["wall_s"] = round(time.time() - wall0, 1)

@@ -2,23 +2,17 @@
 records a bag, writes the summary and figures; the bag replays on a fresh master."""
 import json
 import os
-import signal
-import socket
 import subprocess
 import sys
 import time
 
 import pytest
 
+from ezrassor_autonomy.tools.processes import free_port, stop_group
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 pytestmark = [pytest.mark.ros, pytest.mark.sim, pytest.mark.slow]
-
-
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +47,7 @@ def test_recorded_bag_has_the_run_and_replays(mission_run):
     for t in ["/clock", "/tf", "/ezrassor1/ground_truth/odom", "/ezrassor1/odometry/filtered",
               "/ezrassor1/obstacle_detection/combined", "/ezrassor1/navigation/status", "/ezrassor1/cmd_vel"]:
         assert t in topics and topics[t].message_count > 0, t
-    port = _free_port()
+    port = free_port()
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", ROS_HOME=str(run_dir / "replay_home"))
     core = subprocess.Popen(["roscore", "-p", str(port)], env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, start_new_session=True)
@@ -72,5 +66,4 @@ def test_recorded_bag_has_the_run_and_replays(mission_run):
         out, _ = echo.communicate(timeout=30)
         assert "frame_id" in out, out
     finally:
-        os.killpg(core.pid, signal.SIGINT)
-        core.wait(timeout=20)
+        stop_group(core, grace_s=20.0)

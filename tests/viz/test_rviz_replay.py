@@ -2,25 +2,19 @@
 draws the obstacle scan (screenshot not blank, scan colour present)."""
 import os
 import shutil
-import signal
-import socket
 import subprocess
 import time
 
 import numpy as np
 import pytest
 
+from ezrassor_autonomy.tools.processes import free_port, stop_group
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 RVIZ_CONFIG = os.path.join(ROOT, "rviz", "ezrassor.rviz")
 
 pytestmark = [pytest.mark.ros, pytest.mark.skipif(shutil.which("rviz") is None or shutil.which("Xvfb") is None,
                                                   reason="rviz/Xvfb not installed (scripts/setup.sh installs them)")]
-
-
-def _free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def write_bag(path, seconds=6.0):
@@ -57,7 +51,7 @@ def red_pixels(png):
 
 def test_rviz_draws_replayed_scan(tmp_path):
     bag = write_bag(str(tmp_path / "replay.bag"))
-    port = _free_port()
+    port = free_port()
     display = f":{90 + port % 50}"
     env = dict(os.environ, ROS_MASTER_URI=f"http://127.0.0.1:{port}", DISPLAY=display,
                ROS_HOME=str(tmp_path / "ros_home"))
@@ -100,13 +94,4 @@ def test_rviz_draws_replayed_scan(tmp_path):
         assert std > 10.0, "screenshot is blank"
         assert count > 200, f"only {count} scan-coloured pixels in the rviz screenshot"
     finally:
-        for p in reversed(procs):
-            try:
-                os.killpg(p.pid, signal.SIGINT)
-            except ProcessLookupError:
-                pass
-        for p in reversed(procs):
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
+        stop_group(procs, grace_s=10.0 * len(procs))
