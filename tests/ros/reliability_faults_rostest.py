@@ -9,7 +9,11 @@ Sequence on one straight goal (flat world, spawn (-17, 0), goal (17, 0) in the m
                                    STOPPED_STALE "blind"
   4. depth delayed 0.5 s for 4 s -> older than scan_timeout: same
   5. wheel odometry + IMU dropped 5 s, then flooded x10 5 s -> the fused estimate neither jumps nor diverges
-  6. obstacle_detection killed (SIGKILL) -> rover stops, roslaunch respawns the node, the rover resumes
+  6. wheel odometry alone frozen (its last message repeated) and delayed 0.5 s, the IMU alone frozen and delayed,
+     4 s each -> the same estimate checks (the EKF must neither jump nor run away on stale or late input)
+  7. depth camera flooded x5 for 4 s -> the rover keeps driving (no stop is needed: the data is fresh)
+  8. obstacle_detection killed (SIGKILL) -> rover stops, roslaunch respawns the node, the rover resumes
+When the goal is reached before the sequence ends, the test sends the rover back to the other end.
 Stop bounds are sim time (the simulator's clock, not the wall clock). Figures go to ~out as JSON for
 bench/bench_reliability.py.
 """
@@ -24,6 +28,7 @@ import rosgraph
 import rosnode
 import rospy
 import rostest
+from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseStamped, Twist
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image, Imu, LaserScan
@@ -167,6 +172,7 @@ class Faults(unittest.TestCase):
             self.problems.append(what)
 
     def stop_phase(self, name, relay, mode, mon, hold=4.0, expect_stop=True, value=0.5, expect_message=None):
+        self.keep_driving()
         t_drive = wait_for(lambda: mon.speed() > 0.15, 60.0)
         self.assertIsNotNone(t_drive, f"{name}: the rover is not driving before the fault")
         # at least NORMAL_S of normal driving first: full speed at the onset (the hardest stop), and a window in
@@ -234,6 +240,15 @@ class Faults(unittest.TestCase):
         goal.pose.position.x, goal.pose.position.y = 17.0, 0.0
         goal.pose.orientation.w = 1.0
         client.send_goal(NavigateToGoalGoal(target=goal, tolerance=0.0, timeout=600.0))
+
+        def keep_driving():
+            """The sequence outlasts one 34 m leg: once a goal is done, drive back to the other end."""
+            if client.get_state() not in (GoalStatus.PENDING, GoalStatus.ACTIVE):
+                goal.pose.position.x = -goal.pose.position.x
+                goal.header.stamp = rospy.Time.now()
+                client.send_goal(NavigateToGoalGoal(target=goal, tolerance=0.0, timeout=600.0))
+                self.fig["legs"] = self.fig.get("legs", 1) + 1
+        self.keep_driving = keep_driving
         injected = recovered = 0
         t_first = wait_for(lambda: mon.speed() > 0.15, 90.0)
         self.assertIsNotNone(t_first, "the rover did not start driving")
@@ -249,25 +264,49 @@ class Faults(unittest.TestCase):
 
         # wheel odometry + IMU lost, then flooded (every message 10 times), while driving: the estimate must not
         # jump or run away
-        for name, mode in (("odom_imu_drop", "drop"), ("odom_imu_flood", "flood")):
+        # then each of them alone frozen (the last message repeated, old stamp) and delayed 0.5 s
+        for name, which, mode, value, hold in (
+                ("odom_imu_drop", ("wheel_odom", "imu"), "drop", None, 5.0),
+                ("odom_imu_flood", ("wheel_odom", "imu"), "flood", 10, 5.0),
+                ("wheel_odom_freeze", ("wheel_odom",), "freeze", None, 4.0),
+                ("wheel_odom_delay_0_5s", ("wheel_odom",), "delay", 0.5, 4.0),
+                ("imu_freeze", ("imu",), "freeze", None, 4.0),
+                ("imu_delay_0_5s", ("imu",), "delay", 0.5, 4.0)):
+            self.keep_driving()
             self.assertIsNotNone(wait_for(lambda: mon.speed() > 0.15, 60.0), f"not driving before {name}")
             t0 = rospy.get_time()
-            relays["wheel_odom"].set_mode(mode, 10)
-            relays["imu"].set_mode(mode, 10)
-            wait_for(lambda: False, 5.0)
-            relays["wheel_odom"].set_mode("pass")
-            relays["imu"].set_mode("pass")
+            for r in which:
+                relays[r].set_mode(mode, value)
+            wait_for(lambda: False, hold)
+            for r in which:
+                relays[r].set_mode("pass")
             wait_for(lambda: False, 3.0)
             e0, emax, step = self.loc_error(mon, t0, rospy.get_time())
-            injected += 2
+            injected += len(which)
             self.fig.update({f"{name}_error_start_m": round(e0, 3), f"{name}_error_max_m": round(emax, 3),
                              f"{name}_max_estimate_step_m": round(step, 3),
                              f"{name}_error_growth_m": round(emax - e0, 3)})
             ok = math.isfinite(emax) and emax - e0 < 0.5 and step < 0.25
             self.check(ok, f"{name}: estimate error {e0:.2f} -> max {emax:.2f} m, max step {step:.2f} m")
-            recovered += 2 * ok
+            recovered += len(which) * ok
+
+        # depth flooded x5: fresh data, only more of it -> the rover keeps driving
+        self.keep_driving()
+        self.assertIsNotNone(wait_for(lambda: mon.speed() > 0.15, 60.0), "not driving before the depth flood")
+        t0 = rospy.get_time()
+        g0 = mon.gt_at(t0)
+        relays["depth"].set_mode("flood", 5)
+        wait_for(lambda: False, 4.0)
+        relays["depth"].set_mode("pass")
+        g1 = mon.gt_at(rospy.get_time())
+        moved = math.hypot(g1[1] - g0[1], g1[2] - g0[2])
+        injected += 1
+        self.fig["depth_flood_x5_moved_in_4s_m"] = round(moved, 3)
+        self.check(moved > 0.4, f"depth flood: the rover moved only {moved:.2f} m in 4 s (should keep driving)")
+        recovered += moved > 0.4
 
         # process fault: obstacle_detection killed -> stop, respawn, resume
+        self.keep_driving()
         self.assertIsNotNone(wait_for(lambda: mon.speed() > 0.15, 60.0), "not driving before the kill")
         pid = node_pid(f"{NS}/obstacle_detection")
         self.assertIsNotNone(pid, "no pid for obstacle_detection")
