@@ -310,6 +310,7 @@ class Ekf:
         self._relative_origin = {}         # sensor -> first pose (4x4) or yaw
         self._previous = {}                # sensor -> (stamp, 4x4 pose, 6x6 cov) for differential mode
         self._initialised = set()          # state indices set from a measurement
+        self._last_stamp = {}              # sensor -> stamp of its last fused measurement
         self.updates = 0
         self._enforce_2d()
 
@@ -474,8 +475,20 @@ class Ekf:
         sensor = self.sensors.get(name)
         if sensor is None:
             raise KeyError(f"unknown sensor {name!r}; configured: {sorted(self.sensors)}")
+        last = self._last_stamp.get(name)
+        try:
+            stamp = float(meas.stamp)
+        except (TypeError, ValueError):
+            stamp = math.nan
+        if last is not None and last - self.params.max_measurement_age <= stamp <= last:
+            # a frozen sensor repeats its last message, a relay may reorder: fusing the same reading again (at the
+            # filter's time) would count it as new evidence. Older than max_measurement_age: _advance decides.
+            res.groups["time"] = (f"rejected: not newer than the last {name} measurement "
+                                  f"({last - stamp:.3f} s older; repeated or frozen sensor?)")
+            return res
         if not self._advance(meas.stamp, res):
             return res
+        self._last_stamp[name] = stamp
         if sensor.kind == "odom":
             self._process_odom(sensor, meas, res)
         elif sensor.kind == "imu":

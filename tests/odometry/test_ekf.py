@@ -281,3 +281,25 @@ def test_dynamic_process_noise_stops_growth_at_rest():
         grow[dyn] = f.P[E.X, E.X]
     assert grow[False] > 0.3            # 0.05 m^2/s for 10 s
     assert grow[True] < 1e-3            # at rest the position covariance stays put
+
+
+def test_a_frozen_sensor_repeating_its_last_message_is_not_fused_again():
+    # issue 8's "frozen" fault: the same IMU message (same stamp) over and over. Fused each time at the filter's
+    # time it counted as new evidence for up to max_measurement_age; now only the first copy counts.
+    f = make(odom0={"config": cfg("vx", "vy", "vyaw")}, imu0={"config": cfg("yaw", "vyaw")})
+    g = make(odom0={"config": cfg("vx", "vy", "vyaw")}, imu0={"config": cfg("yaw", "vyaw")})
+    for ti in np.arange(0.0, 1.0, 0.05):
+        for k in (f, g):
+            k.process("odom0", twist(ti, 0.5, 0.0))
+            k.process("imu0", imu(ti, 0.0, 0.0))
+    frozen = imu(0.95, 0.3, 0.5)               # a bad reading, then the sensor freezes on it
+    f.process("imu0", frozen)
+    g.process("imu0", frozen)
+    for ti in np.arange(1.0, 1.5, 0.05):
+        for k in (f, g):
+            k.process("odom0", twist(ti, 0.5, 0.0))
+        res = f.process("imu0", frozen)        # repeated 10 times
+        assert "not newer" in res.groups.get("time", "")
+    np.testing.assert_allclose(f.x, g.x, atol=1e-12)
+    np.testing.assert_allclose(f.P, g.P, atol=1e-12)
+    assert f.process("imu0", imu(1.5, 0.0, 0.0)).groups.get("time") is None   # a fresh one fuses again
