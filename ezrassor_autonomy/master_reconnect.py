@@ -141,6 +141,8 @@ class MasterWatcher:
             self.take_snapshot(master)
         if old_pid is None:               # first contact: rospy registers by itself
             return None
+        if rospy.core.is_shutdown_requested():
+            return None                   # rospy is unregistering everything: not a master restart
         if pid == old_pid and was_reachable:
             # same pid, never unreachable in between: a restart faster than a poll period that reused the pid
             # (a container whose master is always pid N) shows as a master that no longer knows this node
@@ -148,8 +150,8 @@ class MasterWatcher:
             if known:
                 self.known = True
                 return None
-            if not self.known:            # not registered yet (start-up): nothing lost
-                return None
+            if not self.known or rospy.core.is_shutdown_requested():
+                return None               # not listed yet (start-up), or rospy unregistered at shutdown
             return self.reconnect(master, old_pid, pid, "forgot this node")
         return self.reconnect(master, old_pid, pid, "restarted" if pid != old_pid else "reachable again")
 
