@@ -124,6 +124,18 @@ class MasterWatcher:
         self.snapshot = flatten_params(tree)
         return True
 
+    def first_contact(self):
+        """The pid of the master rospy just registered with, and the snapshot (a restart before the first poll
+        would otherwise go unnoticed). Returns False if the master did not answer (the first poll retries)."""
+        master = self._proxy()
+        try:
+            self.pid = self._value(master.getPid(self.caller_id), "getPid")
+        except Exception:                 # noqa: BLE001 - master down at start-up
+            self.reachable = False
+            return False
+        self.reachable = True
+        return self.take_snapshot(master)
+
     # ---- one poll
     def check_once(self):
         """Poll the master once; re-register after a restart. Returns the report dict of a reconnect, else None."""
@@ -253,6 +265,5 @@ def init_node(name, **kwargs):
         rospy.logwarn(f"master_reconnect: ~master_check_period {period} is not > 0; using {DEFAULT_PERIOD}")
         period = DEFAULT_PERIOD
     watcher = MasterWatcher(period)
-    watcher.take_snapshot()
-    watcher.reachable = watcher.snapshot is not None
+    watcher.first_contact()
     return watcher.start()
