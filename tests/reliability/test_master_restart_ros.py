@@ -8,6 +8,8 @@ cmd_switch), SIGKILLs the master, starts a new one on the same port, and checks 
 - a NEW node started after the restart (tests/ros/master_restart_rostest.py) receives /tf_static, /tf, /clock and
   ground truth, and its new cmd_vel publisher drives the rover through cmd_switch (ground truth moves);
 - no node died (same pids), roslaunch still runs;
+- a node respawned after the restart (cmd_switch, SIGKILLed) works with the restored parameters and connects to the
+  re-registered simulator: the rover drives again;
 - (before the restart) our nodes and the master listen on loopback only.
 Figures: build/ros_home/master_restart/figures.json.
 """
@@ -104,6 +106,15 @@ class Graph:
         return xmlrpc.client.ServerProxy(uri).getPid(CALLER)[2] if code == 1 else None
 
 
+def run_checker(env):
+    """tests/ros/master_restart_rostest.py as a new node: its RESULT line as a dict."""
+    proc = subprocess.run([sys.executable, CHECKER], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, timeout=90)
+    line = next((l for l in proc.stdout.splitlines() if l.startswith("RESULT ")), None)
+    assert line, f"checker printed no result (exit {proc.returncode}):\n{proc.stdout[-3000:]}"
+    return json.loads(line[len("RESULT "):])
+
+
 @pytest.mark.ros
 @pytest.mark.sim
 def test_nodes_reregister_after_the_master_restarts():
@@ -165,11 +176,7 @@ def test_nodes_reregister_after_the_master_restarts():
         assert g.master.getParam(CALLER, "/ezrassor/robot_description")[2].lstrip().startswith("<?xml")
 
         # a new node, known only to the new master
-        proc = subprocess.run([sys.executable, CHECKER], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, timeout=90)
-        line = next((l for l in proc.stdout.splitlines() if l.startswith("RESULT ")), None)
-        assert line, f"checker printed no result (exit {proc.returncode}):\n{proc.stdout[-3000:]}"
-        res = json.loads(line[len("RESULT "):])
+        res = run_checker(env)
         fig.update({f"new_node_{k}": v for k, v in res.items()})
         assert res["clock_s"] is not None, res
         assert res["ground_truth_s"] is not None, res
@@ -184,6 +191,23 @@ def test_nodes_reregister_after_the_master_restarts():
         # nobody died: same pids, roslaunch still running
         assert launch.poll() is None, tail("roslaunch")
         assert {n: g.node_pid(n) for n in NODES} == pids
+
+        # a node respawned after the restart (cmd_switch SIGKILLed, roslaunch respawns it) reads its parameters
+        # from the restored tree and connects both ways: the checker's new auto/cmd_vel publisher -> the new
+        # cmd_switch -> sim_bridge's re-registered cmd_vel subscriber -> the rover drives
+        os.kill(pids["/ezrassor/cmd_switch"], signal.SIGKILL)
+        t_kill = time.time()
+        old_pid = pids["/ezrassor/cmd_switch"]
+        respawned = wait_for(lambda: g.node_pid("/ezrassor/cmd_switch") not in (None, old_pid), 30.0, 0.1)
+        assert respawned, f"cmd_switch not respawned\n{tail('roslaunch')}"
+        fig["respawned_cmd_switch_after_s"] = round(time.time() - t_kill, 2)
+        assert wait_for(lambda: not g.missing(), 15.0, 0.05), g.missing()
+        res = run_checker(env)
+        fig["respawned_cmd_switch_drove_m"] = res.get("drove_m")
+        assert res.get("drove_m", 0) > 0.3, res
+        assert launch.poll() is None, tail("roslaunch")
+        assert {n: g.node_pid(n) for n in NODES if n != "/ezrassor/cmd_switch"} == \
+            {n: p for n, p in pids.items() if n != "/ezrassor/cmd_switch"}
         warn = tail("roslaunch", 10 ** 6).count("master restarted (pid")
         fig["reconnect_warnings_in_launch_log"] = warn
         fig["total_wall_s"] = round(time.time() - t_start, 1)
