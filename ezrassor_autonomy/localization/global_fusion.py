@@ -49,8 +49,13 @@ class GlobalFusion:
         self.resets = 0           # odometry resets re-anchored
 
     # -- odometry -----------------------------------------------------------------------------
-    def add_odometry(self, stamp, x, y, yaw):
-        """Record the odometry pose; grow the transform's uncertainty by the distance driven."""
+    def add_odometry(self, stamp, x, y, yaw, restarted=False):
+        """Record the odometry pose; grow the transform's uncertainty by the distance driven.
+
+        restarted: the odometry source is known to have started again (the node sees its publisher's sequence
+        numbers start over): re-anchor however slowly it came back. Without it, a jump of more than reset_jump_m
+        faster than reset_speed_mps counts as a restart.
+        """
         if not all(math.isfinite(v) for v in (stamp, x, y, yaw)):
             raise ValueError("odometry pose or stamp is not finite")
         if self._times and stamp < self._times[-1]:
@@ -61,7 +66,7 @@ class GlobalFusion:
         if self._last_pose is not None and self._times:
             d = math.hypot(x - self._last_pose[0], y - self._last_pose[1])
             dt = max(stamp - self._times[-1], 1e-6)
-            if d > self.cfg.reset_jump_m and d / dt > self.cfg.reset_speed_mps:
+            if restarted or (d > self.cfg.reset_jump_m and d / dt > self.cfg.reset_speed_mps):
                 # the odometry restarted (e.g. a respawned EKF starts again at the origin): keep the map pose
                 # continuous by re-anchoring map->odom so the new odometry pose maps where the old one did
                 (mx, my, myaw), _ = self.map_pose(*self._last_pose)

@@ -46,6 +46,7 @@ class GlobalLocalizationNode:
         self.min_fix_sigma = float(p("min_fix_sigma_m", 0.05))
         self.path_every = max(1, int(p("path_decimation", 10)))
         self.last_odom = None
+        self._odom_seq = None       # header.seq of the last odometry message
         self.tf_pub = tf2_ros.TransformBroadcaster()
         self.odom_pub = rospy.Publisher("odometry/global", Odometry, queue_size=10)
         self.path_pub = rospy.Publisher("localization/path", Path, queue_size=1, latch=True)
@@ -68,8 +69,16 @@ class GlobalLocalizationNode:
             return
         stamp = msg.header.stamp.to_sec()
         yaw = yaw_from_quat(d["quaternion"])
+        # a publisher numbers its messages from 1: a smaller sequence number means the EKF restarted (respawned),
+        # whenever it came back (a slow respawn does not look like a fast jump, the fusion's other test)
+        seq, prev = msg.header.seq, self._odom_seq
+        restarted = prev is not None and 0 < seq < prev
+        self._odom_seq = seq
+        if restarted:
+            rospy.logwarn(f"global_localization: odometry restarted (message sequence {seq} after {prev}): "
+                          "keeping the map pose continuous")
         try:
-            self.fusion.add_odometry(stamp, d["position"][0], d["position"][1], yaw)
+            self.fusion.add_odometry(stamp, d["position"][0], d["position"][1], yaw, restarted=restarted)
         except ValueError as exc:
             rospy.logwarn_throttle(5.0, f"global_localization: {exc}")
             return

@@ -132,3 +132,21 @@ def test_fix_with_an_overflowing_covariance_is_rejected_and_the_state_stays_fini
     assert not r.accepted
     assert g.add_fix(0.1, [0.05, 0.0], [0.25, 0.0, 0.0, 0.25]).accepted
     assert np.all(np.isfinite(g.map_to_odom()[0]))
+
+
+def test_a_slow_odometry_restart_is_re_anchored_when_the_node_flags_it():
+    # the kill rostest under load: the EKF respawned after 4-5 s, so its jump back to the origin (8 m) looked like
+    # 1.6-2 m/s, under reset_speed_mps: the map estimate jumped 7.5-8 m. The node now flags the restart from the
+    # odometry's sequence numbers.
+    for flagged in (False, True):
+        g = GlobalFusion()
+        for i in range(81):
+            g.add_odometry(0.1 * i, 0.1 * i, 0.0, 0.0)          # 8 m along x
+        before, _ = g.map_pose(8.0, 0.0, 0.0)
+        g.add_odometry(8.0 + 4.5, 0.0, 0.0, 0.0, restarted=flagged)   # back at the origin 4.5 s later
+        after, _ = g.map_pose(0.0, 0.0, 0.0)
+        jump = math.hypot(after[0] - before[0], after[1] - before[1])
+        if flagged:
+            assert jump < 1e-6 and g.resets == 1
+        else:
+            assert jump > 7.9 and g.resets == 0      # what happened before: the speed rule misses it
