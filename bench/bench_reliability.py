@@ -11,8 +11,9 @@ master restarting, and a soak.
    NaN / delayed, wheel odometry + IMU dropped and flooded, obstacle_detection SIGKILLed; stop latencies in sim s.
 3. Process faults: tests/ros/reliability_kill.test, every node of the stack SIGKILLed once in turn (respawn, stop,
    resume); tests/ros/reliability_time_jump.test, /clock jumping back 50 s under ekf_localization and navigation.
-4. Master restart: a rosmaster killed and restarted on the same port under a publisher and a subscriber (do old
-   connections survive, do nodes re-register, does a new subscriber connect), and roslaunch's own master killed.
+4. Master restart: tests/reliability/test_master_restart_ros.py (a rosmaster killed and restarted on the same port
+   under the simulator, robot_state_publisher and cmd_switch: re-registration, restored parameters, a new node and a
+   respawned one connect both ways; its figures), and roslaunch's own master killed (the launch ends).
 5. Soak: tests/ros/reliability_soak.launch (mission.launch: full stack, 160x120 camera) on a moon world (make_world
    arguments from --world-args), a loop of goals until --soak-m metres of straight-line legs; RSS and CPU of every
    node after the first leg (warm) and at the end, an RSS series, the navigator's logged planner array sizes;
@@ -116,83 +117,28 @@ def time_jump_run():
 
 
 # ------------------------------------------------------------------------------------------- master restart
-_TALKER = """
-import rospy, sys
-from std_msgs.msg import Int32
-rospy.init_node(sys.argv[1])
-pub = rospy.Publisher("/chatter", Int32, queue_size=10)
-r = rospy.Rate(20)
-i = 0
-while not rospy.is_shutdown():
-    pub.publish(Int32(i))
-    i += 1
-    try:
-        r.sleep()
-    except rospy.ROSInterruptException:
-        break
-"""
-_LISTENER = """
-import rospy, sys, time
-from std_msgs.msg import Int32
-rospy.init_node(sys.argv[1])
-out = open(sys.argv[2], "a", buffering=1)
-rospy.Subscriber("/chatter", Int32, lambda m: out.write("%.3f %d\\n" % (time.time(), m.data)), queue_size=10)
-rospy.spin()
-"""
-
-
-def _count(path):
-    try:
-        with open(path) as fh:
-            return sum(1 for _ in fh)
-    except OSError:
-        return 0
-
-
 def master_restart():
-    """rosmaster killed and restarted on the same port under a 20 Hz publisher and a subscriber (wall clock)."""
-    import rosgraph
+    """The master killed and restarted under part of the stack: tests/reliability/test_master_restart_ros.py
+    (master_reconnect re-registers every node; figures from its JSON), then roslaunch's own master killed."""
     work = os.path.join(ROOT, "build", "bench", "reliability_master")
     os.makedirs(work, exist_ok=True)
-    port = free_port()
-    uri = f"http://127.0.0.1:{port}"
-    env = dict(os.environ, ROS_MASTER_URI=uri, ROS_IP="127.0.0.1", ROS_HOSTNAME="127.0.0.1",
-               ROS_HOME=os.path.join(work, "ros_home"))
-    l1, l2 = os.path.join(work, "listener1.txt"), os.path.join(work, "listener2.txt")
-    for f in (l1, l2):
-        if os.path.exists(f):
-            os.remove(f)
-    procs, fig = [], {}
-    null = subprocess.DEVNULL
-
-    def start(args):
-        p = subprocess.Popen(args, env=env, stdout=null, stderr=null, start_new_session=True)
-        procs.append(p)
-        return p
+    figures = os.path.join(ROOT, "build", "ros_home", "master_restart", "figures.json")
+    if os.path.exists(figures):
+        os.remove(figures)
+    t0 = time.time()
+    proc = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider",
+                           os.path.join(ROOT, "tests", "reliability", "test_master_restart_ros.py")],
+                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300, cwd=ROOT)
+    fig = {"master_restart_run_ok": proc.returncode == 0, "master_restart_wall_s": round(time.time() - t0, 1)}
+    if proc.returncode != 0:
+        print(proc.stdout[-3000:])
     try:
-        master = start(["rosmaster", "--core", "-p", str(port)])
-        time.sleep(2.0)
-        start([sys.executable, "-c", _TALKER, "talker"])
-        start([sys.executable, "-c", _LISTENER, "listener1", l1])
-        time.sleep(5.0)
-        n_before = _count(l1)
-        master.kill()
-        master.wait()
-        time.sleep(3.0)
-        n_dead = _count(l1) - n_before
-        start(["rosmaster", "--core", "-p", str(port)])
-        time.sleep(3.0)
-        m = rosgraph.Master("/reliability_bench", master_uri=uri)
-        nodes_known = sum(len(x[1]) for x in m.getSystemState()[0])
-        start([sys.executable, "-c", _LISTENER, "listener2", l2])
-        n1 = _count(l1)
-        time.sleep(5.0)
-        fig.update(master_restart_msgs_while_master_down=n_dead,
-                   master_restart_old_connection_msgs_in_5s_after=_count(l1) - n1,
-                   master_restart_new_subscriber_msgs_in_5s=_count(l2),
-                   master_restart_publishers_known_to_new_master=nodes_known)
-    finally:
-        stop_group(procs, grace_s=0.0)
+        with open(figures) as fh:
+            fig.update({f"master_restart_{k}": v for k, v in json.load(fh).items()
+                        if isinstance(v, (int, float, bool))})
+    except (OSError, ValueError):
+        pass
+    env = dict(os.environ, ROS_IP="127.0.0.1", ROS_HOSTNAME="127.0.0.1", ROS_HOME=os.path.join(work, "ros_home"))
     # roslaunch that started its own master: the master killed -> roslaunch ends the whole launch
     launch = os.path.join(work, "one_node.launch")
     with open(launch, "w") as fh:
@@ -506,10 +452,9 @@ def main():
         # counted, not fixed here (docs/RELIABILITY.md): a respawned EKF restarts odom at the rover and
         # global_localization's map->odom does not follow; stop latency over 0.5 s from the fault's onset
         fig["known_failures"] += int((fig.get("kill_ekf_localization_map_error_after_m") or 0) > 1.0)
-        fig["known_failures"] += int(fig.get("master_restart_new_subscriber_msgs_in_5s", 1) == 0)
         inj = fig.get("faults_injected", 0) + fig.get("kill_nodes_killed", 0) + 2    # + time jump + master restart
         rec = (fig.get("faults_recovered", 0) + fig.get("kill_nodes_recovered", 0) + int(fig["time_jump_run_ok"])
-               + int(fig.get("master_restart_old_connection_msgs_in_5s_after", 0) > 0))
+               + int(fig.get("master_restart_run_ok", False)))
         fig.update(faults_injected_total=inj, faults_recovered_total=rec)
     if not a.no_soak:
         fig.update(soak(a.world, a.seed, a.soak_m, a.radius, a.leg_timeout, a.route, json.loads(a.world_args)))

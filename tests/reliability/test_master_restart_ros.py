@@ -16,13 +16,14 @@ Figures: build/ros_home/master_restart/figures.json.
 import json
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
 import xmlrpc.client
 
 import pytest
+
+from ezrassor_autonomy.tools.processes import free_port, stop_group
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LAUNCH = os.path.join(ROOT, "tests", "ros", "master_restart.launch")
@@ -36,12 +37,6 @@ SUBS = {"/ezrassor/joint_states": "/ezrassor/robot_state_publisher", "/ezrassor/
 PARAMS = ["/use_sim_time", "/ezrassor/robot_description", "/ezrassor/robot_state_publisher/publish_frequency",
           "/ezrassor/sim_bridge/world", "/ezrassor/sim_bridge/camera_rate", "/ezrassor/cmd_switch/timeout"]
 CALLER = "/master_restart_test"
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 LOOPBACK = {"0100007F", "00000000000000000000000001000000", "0000000000000000FFFF00000100007F"}
@@ -212,17 +207,7 @@ def test_nodes_reregister_after_the_master_restarts():
         fig["reconnect_warnings_in_launch_log"] = warn
         fig["total_wall_s"] = round(time.time() - t_start, 1)
     finally:
-        for p in reversed(procs):
-            if p.poll() is None:
-                try:
-                    os.killpg(p.pid, signal.SIGINT)
-                    p.wait(timeout=15)
-                except (ProcessLookupError, subprocess.TimeoutExpired):
-                    try:
-                        os.killpg(p.pid, signal.SIGKILL)
-                    except ProcessLookupError:
-                        pass
-                    p.wait()
+        stop_group(procs, grace_s=15.0 * len(procs))
         for f in logs.values():
             f.close()
         with open(os.path.join(work, "figures.json"), "w") as fh:
