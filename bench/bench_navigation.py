@@ -2,7 +2,8 @@
 
 Main set, in the PyBullet simulator (--sim N, default 20, plus --sim-open 5): procedural lunar worlds
 (terrain_gen.world_moon: power-law craters and boulders, undulating relief, loose soil), start and goal 50 m apart,
-closed loop render -> obstacle detection core -> WedgeBug core -> cmd_vel, the pose from the stack's fused odometry
+closed loop render -> obstacle detection core (25 deg rise limit as launch/autonomy.launch, the ground slope test of
+config/obstacle_detection.yaml) -> WedgeBug core -> cmd_vel, the pose from the stack's fused odometry
 (the EKF core on wheel odometry, IMU and visual odometry, configured by config/ekf.yaml and
 config/visual_odometry.yaml; tests/planning/sim_loop.py FusedOdometry), never ground truth. Success = the navigator
 reports REACHED (in its odom frame) with 0 collisions, 0 crater drops and no unsafe tilt. Collision = a rover link
@@ -18,6 +19,7 @@ Mini-RASSOR outline, boulders / craters as no-go discs plus boulder arcs (concav
 scan and 1 %-drifting odometry; cluttered (density 1) and open (0.15) sets.
 
     python bench/bench_navigation.py [N_CLUTTERED] [N_OPEN] [--sim N] [--sim-open M] [--seeds 3,7] [--sim-only]
+                                     [--jobs 2]
 
 About 40-60 s of wall time per PyBullet world on this machine (2 cores, 320x240 camera).
 """
@@ -84,6 +86,19 @@ MOON = dict(size_m=60.0, goal_distance=GOAL_M, undulation_m=0.2, undulation_lmin
 MOON_OPEN = dict(MOON, crater_density=0.002, boulder_density=0.004)
 MAX_TILT_DEG = NavParams().max_tilt_deg      # the planner's tilt limit (config/navigation.yaml max_tilt_deg)
 UNSAFE_TILT_DEG = MAX_TILT_DEG + 5.0
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def detector_config():
+    """The obstacle detector: core defaults with launch/autonomy.launch's max_obstacle_angle 25 and
+    config/obstacle_detection.yaml's ground slope test (the original's 3 m hike test kept on, as measured before)."""
+    import yaml
+    with open(os.path.join(ROOT, "config", "obstacle_detection.yaml")) as fh:
+        y = yaml.safe_load(fh)
+    keys = ("max_ground_slope", "ground_slope_cell", "ground_slope_min_points")
+    return {"max_angle": 25.0, **{k: y[k] for k in keys}}
+
+
 def stack_sim_config():
     """The simulator settings the stack runs with (config/sim.yaml), except the camera (set by run_in_sim)."""
     import yaml
@@ -117,7 +132,7 @@ def sim_run(spec, max_time):
                 e[2] = round(max(e[2], tilt), 1)
 
     t0 = time.perf_counter()
-    res = run_in_sim(spec, spec.goal, max_time=max_time, camera=(320, 240), detector={"max_angle": 25.0},
+    res = run_in_sim(spec, spec.goal, max_time=max_time, camera=(320, 240), detector=detector_config(),
                      pose_source="fused", on_step=on_step, sim_config=stack_sim_config())
     wall = time.perf_counter() - t0
     line = math.hypot(spec.goal[0] - spec.start[0], spec.goal[1] - spec.start[1])
@@ -131,22 +146,37 @@ def sim_run(spec, max_time):
                 vo_ok=res["vo_ok_fraction"], msg=res["message"])
 
 
-def run_pybullet(seeds, world_kwargs, prefix, max_time=600.0):
+def _sim_seed(job):
+    """One world (a top-level function: also run in worker processes)."""
+    from ezrassor_sim_bullet.terrain_gen import make_world
+    seed, world_kwargs, max_time = job
+    return sim_run(make_world("moon", seed=seed, **world_kwargs), max_time)
+
+
+def run_pybullet(seeds, world_kwargs, prefix, max_time=600.0, jobs=1):
     """The planner closed-loop in PyBullet on procedural lunar worlds: render -> obstacle detection core ->
     WedgeBug core -> cmd_vel, pose from the stack's fused odometry (EKF core on wheel odometry, IMU and visual
     odometry; sim_loop.FusedOdometry), never ground truth. Collisions and crater entries from PyBullet / ground
-    truth."""
-    from ezrassor_sim_bullet.terrain_gen import make_world
+    truth. jobs > 1: that many worlds at a time in worker processes (each its own simulator; same figures)."""
     rows = []
-    for seed in seeds:
-        spec = make_world("moon", seed=seed, **world_kwargs)
-        r = sim_run(spec, max_time)
+    work = [(seed, world_kwargs, max_time) for seed in seeds]
+    if jobs > 1:
+        import multiprocessing as mp
+        pool = mp.get_context("spawn").Pool(jobs)
+        results = pool.imap_unordered(_sim_seed, work)
+    else:
+        pool, results = None, map(_sim_seed, work)
+    for r in results:
         rows.append(r)
-        print(f"  {prefix} moon seed {seed:3d}: {STATE_NAMES[r['state']]:<13} ok={r['ok']!s:<5} "
+        print(f"  {prefix} moon seed {r['seed']:3d}: {STATE_NAMES[r['state']]:<13} ok={r['ok']!s:<5} "
               f"collisions={r['collisions']} drops={r['drops']} entries={r['entries']} "
               f"max_tilt={r['max_tilt']:.0f} path/line={r['ratio']:.2f} "
               f"true_err={r['true_error']:.2f}m sim={r['sim_time']:.0f}s wall={r['wall']:.0f}s "
               f"{r['msg'][:60]} {r['hits'] or ''} {r['drop_craters'] or ''}", flush=True)
+    if pool is not None:
+        pool.close()
+        pool.join()
+    rows.sort(key=lambda r: r["seed"])
     ok = [r for r in rows if r["ok"]]
     n = len(rows)
     out = {f"{prefix}_worlds": n, f"{prefix}_success_rate": len(ok) / n,
@@ -178,6 +208,7 @@ def main(argv):
     ap.add_argument("--sim-open", type=int, default=5, help="PyBullet open lunar worlds (seeds 100..)")
     ap.add_argument("--seeds", default="", help="comma-separated PyBullet seeds instead of 0..N-1")
     ap.add_argument("--sim-only", action="store_true", help="skip the 2-D worlds")
+    ap.add_argument("--jobs", type=int, default=1, help="PyBullet worlds run at a time (worker processes)")
     a = ap.parse_args(argv)
     figures = {"goal_distance_m": GOAL_M}
     if not a.sim_only:
@@ -194,10 +225,10 @@ def main(argv):
     seeds = [int(s) for s in a.seeds.split(",") if s.strip()] or list(range(a.sim))
     if seeds:
         print(f"PyBullet: {len(seeds)} procedural lunar worlds {MOON}, fused odometry")
-        figures.update(run_pybullet(seeds, MOON, "moon"))
+        figures.update(run_pybullet(seeds, MOON, "moon", jobs=a.jobs))
     if a.sim_open:
         print(f"PyBullet: {a.sim_open} open lunar worlds {MOON_OPEN}, fused odometry")
-        figures.update(run_pybullet(range(100, 100 + a.sim_open), MOON_OPEN, "moon_open"))
+        figures.update(run_pybullet(range(100, 100 + a.sim_open), MOON_OPEN, "moon_open", jobs=a.jobs))
     figures["moon_world"] = " ".join(f"{k}={v}" for k, v in MOON.items())
     write_result("navigation", figures)
 

@@ -25,6 +25,13 @@ scan_time: 0.0333333         # s: LaserScan scan_time (1/30, the camera rate)
 min_valid_fraction: 0.02     # a frame with fewer usable returns (fraction of the examined pixels) is blind: all-NaN
                              #   scans (no data, the navigator stops). 160x120 sim views: random poses on moon / course50 23-83 %,
                              #   pitched up 34 deg (mostly sky, e.g. climbing a crest) 12-14 %
+max_ground_slope: 18.0       # deg: ground slope test, a cell of the levelled height grid whose 3x3 plane fit is steeper
+                             #   (any direction: descents and cross-slopes the rise test never sees, e.g. a wide
+                             #   crater's wall beside the heading; moon seed 9 rolled over on a 23 deg one) is an
+                             #   obstacle. Benchmark terrain outside obstacles: > 18 deg on < 0.01 % of the area.
+                             #   0 = off (the core's default, the original's behaviour)
+ground_slope_cell: 0.2       # m: ground slope test, cell of the height grid (the plane fit spans 3 cells, 0.6 m)
+ground_slope_min_points: 3   # ground slope test: returns a cell needs for its mean height
 # node
 base_frame: base_link        # rover body frame (tf base_link <- camera optical frame gives the mount)
 odom_frame: odom             # attitude_source tf: odom <- base_link gives roll and pitch

@@ -33,6 +33,14 @@ Pipeline (all numpy, vectorised over the whole image):
       return); at least vanish_min_pixels of them per beam, the nearest such point no more than
       vanish_max_gap behind the beam's last return before it (the rim), and no return farther along the beam.
    The range is the ground distance of the last return before the gap (the near rim).
+   d) the ground slope test (max_ground_slope > 0; off by default), in the slope scan: the returns within
+      max_obstacle_dist binned into a levelled height grid of ground_slope_cell squares (mean height per cell);
+      a plane fitted to each 3 x 3 neighbourhood gives the 2-D ground slope, and a cell is too steep when that
+      slope exceeds max_ground_slope, the cell lies on the plane (a smooth slope: the foot or top edge of a step,
+      e.g. beside a box, lies a third of the rise off it) and no rise of 4. lies within a cell (rocks and boxes are
+      ranged at their face by 4.). Every beam reports its nearest return in such a cell. The beam-wise tests see
+      only the slope along a beam: a crater's wall beside the heading, crossed obliquely by the beams (a gentle
+      chord) or descending away from the camera, is flagged by none of them.
 6. combined = element-wise minimum. +inf means no obstacle within range (REP 117), also for beams with no data.
 7. Blind frames: when fewer than min_valid_fraction of the examined pixels give a usable return (all NaN, a covered
    or failed camera, a view of the sky), all three scans are NaN (LaserScan: no data) and ObstacleScan.blind is set,
@@ -70,6 +78,9 @@ class ObstacleConfig:
     row_stride: int = 1                  # additionally use only every n-th row (columns keep beam coverage)
     scan_time: float = 1.0 / 30.0        # s, LaserScan scan_time
     min_valid_fraction: float = 0.02     # below this fraction of examined pixels with a usable return: blind (NaN)
+    max_ground_slope: float = 0.0        # deg, ground slope test (d): 2-D slope steeper than this; 0 = off
+    ground_slope_cell: float = 0.2       # m, ground slope test: square cell of the levelled height grid
+    ground_slope_min_points: int = 3     # ground slope test: returns a cell needs for its mean height
 
     @classmethod
     def from_dict(cls, params):
@@ -99,6 +110,12 @@ class ObstacleConfig:
             raise ValueError("neighbour_cells, pixel_stride and row_stride must be >= 1, beam_count >= 0")
         if not 0.0 <= self.min_valid_fraction < 1.0:
             raise ValueError(f"min_valid_fraction must be in [0, 1), got {self.min_valid_fraction}")
+        if not 0.0 <= self.max_ground_slope < 90.0:
+            raise ValueError(f"max_ground_slope must be in [0, 90) deg (0 = off), got {self.max_ground_slope}")
+        if not self.ground_slope_cell > 0 or int(self.ground_slope_min_points) < 1:
+            raise ValueError("ground_slope_cell must be > 0 and ground_slope_min_points >= 1")
+        if self.max_obstacle_dist / self.ground_slope_cell > 500:
+            raise ValueError("max_obstacle_dist / ground_slope_cell too large (> 500 cells)")
         if self.range_max / self.distance_resolution > 5000:
             raise ValueError("range_max / distance_resolution too large (> 5000 cells per beam)")
 
@@ -406,12 +423,80 @@ class ObstacleDetector:
                 np.minimum.at(hike, bm[:-1][hole], dp[hole].astype(np.float32))
         if cfg.enable_vanish_test and no_return is not None and np.any(no_return):   # c) ground expected, none seen
             hike = np.minimum(hike, self._vanish(no_return, dirs, t, camera_height, ground_normal, bm, dc))
+        if cfg.max_ground_slope > 0:                              # d) ground too steep to drive, any direction
+            rise = np.flatnonzero(found)
+            slope = np.minimum(slope, self._ground_slope(d, az, h, use, beam, dc[rise], lay.angle_min
+                                                         + lay.angle_increment * bm[rise]))
 
         hike = np.where(np.isfinite(hike), np.maximum(hike, np.float32(cfg.range_min)), np.inf)
         slope = np.where(np.isfinite(slope), np.maximum(slope, np.float32(cfg.range_min)), np.inf)
         hike, slope = hike.astype(np.float32), slope.astype(np.float32)
         combined = np.minimum(hike, slope)
         return ObstacleScan(hike, slope, combined, lay, cfg.range_min, cfg.range_max, n_valid, n_used, warnings)
+
+    def _ground_slope(self, d, az, h, use, beam, rise_d, rise_a):
+        """Per beam: the nearest return within max_obstacle_dist in a cell of the levelled height grid whose ground
+        slope, a plane fitted to the mean heights of its 3 x 3 neighbourhood, exceeds max_ground_slope, where that
+        plane fits the cell itself (a smooth slope, not the foot or top edge of a step) and no rise found by the
+        slope test (rise_d, rise_a: ground distance and azimuth of its cells) lies within a cell of it (a rock or
+        box face is ranged by that test, at its face)."""
+        cfg = self.config
+        nb = self.layout.count
+        out = np.full(nb, np.inf, dtype=np.float32)
+        c, D = float(cfg.ground_slope_cell), float(cfg.max_obstacle_dist)
+        idx = np.flatnonzero(use & (d <= D))
+        if idx.size == 0:
+            return out
+        dd, aa, zz = d[idx], az[idx], h[idx].astype(np.float64)
+        nx, ny = int(math.ceil(D / c)) + 1, 2 * (int(math.ceil(D / c)) + 1)
+        ix = np.floor(dd * np.cos(aa) / c).astype(np.int64)
+        iy = np.floor(dd * np.sin(aa) / c).astype(np.int64) + ny // 2
+        ok = (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+        cid = np.where(ok, ix * ny + iy, nx * ny)
+        cnt = np.bincount(cid, minlength=nx * ny + 1)[:-1]
+        zs = np.bincount(cid, weights=zz, minlength=nx * ny + 1)[:-1]
+        present = cnt >= int(cfg.ground_slope_min_points)
+        zm = np.where(present, zs / np.maximum(cnt, 1), 0.0).reshape(nx, ny)
+        P = np.pad(present.reshape(nx, ny).astype(np.float64), 1)
+        Z = np.pad(zm, 1)
+        # least-squares plane z = a + bx ox + by oy over the present cells of each 3 x 3 neighbourhood (offsets in
+        # cells): moment sums over the 9 shifts, a constant loop over offsets vectorised over the grid
+        n = sx = sy = sz = sxx = syy = sxy = sxz = syz = 0.0
+        for ox in (-1, 0, 1):
+            for oy in (-1, 0, 1):
+                p_ = P[1 + ox:1 + ox + nx, 1 + oy:1 + oy + ny]
+                z_ = Z[1 + ox:1 + ox + nx, 1 + oy:1 + oy + ny] * p_
+                n = n + p_
+                sx, sy, sz = sx + ox * p_, sy + oy * p_, sz + z_
+                sxx, syy, sxy = sxx + ox * ox * p_, syy + oy * oy * p_, sxy + ox * oy * p_
+                sxz, syz = sxz + ox * z_, syz + oy * z_
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mx, my, mz = sx / n, sy / n, sz / n
+            cxx, cyy, cxy = sxx / n - mx * mx, syy / n - my * my, sxy / n - mx * my
+            cxz, cyz = sxz / n - mx * mz, syz / n - my * mz
+            det = cxx * cyy - cxy * cxy
+            bx = (cyy * cxz - cxy * cyz) / det
+            by = (cxx * cyz - cxy * cxz) / det
+            grad = np.hypot(bx, by)                              # height change per cell
+            off = np.abs(zm - (mz - bx * mx - by * my))         # the cell's own height off the plane
+            # at least 6 of the 9 cells, spread over both axes (a full 3 x 3 block has det 4/9); a step's foot or
+            # edge lies 1/3 of the fitted rise per cell off the plane, a smooth slope on it
+            steep = (present.reshape(nx, ny) & (n >= 6) & (det >= 0.15) & (off <= 0.25 * grad)
+                     & (grad > c * math.tan(math.radians(cfg.max_ground_slope))))
+        if rise_d.size:
+            rx = np.floor(rise_d * np.cos(rise_a) / c).astype(np.int64)
+            ry = np.floor(rise_d * np.sin(rise_a) / c).astype(np.int64) + ny // 2
+            near_rise = np.zeros((nx + 2, ny + 2), dtype=bool)
+            k = (rx >= -1) & (rx <= nx) & (ry >= -1) & (ry <= ny)
+            for ox in (0, 1, 2):                                 # dilate by one cell (constant loop)
+                for oy in (0, 1, 2):
+                    near_rise[np.clip(rx[k] + ox, 0, nx + 1), np.clip(ry[k] + oy, 0, ny + 1)] = True
+            steep &= ~near_rise[1:nx + 1, 1:ny + 1]
+        flag = steep.reshape(-1)[np.minimum(cid, nx * ny - 1)] & ok
+        if np.any(flag):
+            b = beam[idx[flag]].astype(np.int64)
+            np.minimum.at(out, b, dd[flag].astype(np.float32))
+        return out
 
     def _vanish(self, no_return, dirs, t, camera_height, ground_normal, bm, dc):
         """Per beam: where at least vanish_min_pixels no-return rays would have met the rover's ground plane

@@ -103,3 +103,41 @@ def footprint_range(angles, origin_xy, rect):
     tn = np.maximum(np.nanmin(tx, axis=0), np.nanmin(ty, axis=0))
     tf = np.minimum(np.nanmax(tx, axis=0), np.nanmax(ty, axis=0))
     return np.where((tn < tf) & (tf > 0), np.maximum(tn, 0.0), np.inf)
+
+
+def crater_height(x, y, cx, cy, radius, depth, rim_height):
+    """Bowl crater with a raised rim on flat ground, the simulator's profile (terrain_gen.crater_profile): parabolic
+    from -depth at the centre to +rim_height at the rim radius, the ejecta decaying as (R/r)^3 outside."""
+    r = np.hypot(x - cx, y - cy) / radius
+    return np.where(r < 1.0, -depth + (depth + rim_height) * r * r, rim_height * np.maximum(r, 1.0) ** -3)
+
+
+def render_heightfield(scene, height_fn, width=160, height=120, step=0.01):
+    """z-depth image of the height field z = height_fn(x, y) seen from the scene's camera (ray marching in `step`
+    of ray parameter, then bisection; NaN = no return within FAR). Returns (depth, K) for the smaller image."""
+    k = np.array([[K[0, 0] * width / W, 0, (width - 1) / 2.0], [0, K[1, 1] * height / H, (height - 1) / 2.0],
+                  [0, 0, 1.0]])
+    o, R = scene.camera()
+    u, v = np.meshgrid(np.arange(width, dtype=float), np.arange(height, dtype=float))
+    d = R @ np.stack([(u - k[0, 2]) / k[0, 0], (v - k[1, 2]) / k[1, 1], np.ones_like(u)]).reshape(3, -1)
+    n = d.shape[1]
+    lo, hi = np.zeros(n), np.full(n, np.nan)
+    act = np.flatnonzero(d[2] < 0)                       # rays pointing up miss the (low) terrain
+    for t in np.arange(step, FAR + step, step):          # a constant loop over ray steps, vectorised over rays
+        p = o[:, None] + d[:, act] * t
+        below = p[2] <= height_fn(p[0], p[1])
+        hi[act[below]] = t
+        act = act[~below]
+        lo[act] = t
+        if act.size == 0:
+            break
+    hit = ~np.isnan(hi)
+    a, b = lo[hit], hi[hit]
+    for _ in range(12):
+        m = 0.5 * (a + b)
+        p = o[:, None] + d[:, hit] * m
+        under = p[2] <= height_fn(p[0], p[1])
+        b, a = np.where(under, m, b), np.where(under, a, m)
+    t = np.full(n, np.nan)
+    t[hit] = 0.5 * (a + b)
+    return t.reshape(height, width).astype(np.float32), k

@@ -6,7 +6,7 @@ import pytest
 
 from ezrassor_autonomy.obstacle_detection.core import (ObstacleConfig, ObstacleDetector, level_rotation,
                                                         remove_yaw, scan_layout_from_intrinsics)
-from od_synthetic import FAR, H, K, W, Scene, footprint_range, on_slope
+from od_synthetic import FAR, H, K, W, Scene, crater_height, footprint_range, on_slope, render_heightfield
 
 CFG = dict(beam_count=320)
 
@@ -55,11 +55,15 @@ def test_camera_frame_slope_would_see_a_wall():
     assert np.count_nonzero(np.isfinite(camera_frame.slope)) > det.layout.count // 2
 
 
-@pytest.mark.parametrize("near_x, y0, height", [(2.5, -0.2, 0.6), (3.5, 0.4, 0.3), (1.6, -0.9, 0.2)])
-def test_box_face_range(near_x, y0, height):
+@pytest.mark.parametrize("ground_slope", [0.0, 18.0], ids=["default", "ground_slope18"])
+@pytest.mark.parametrize("near_x, y0, height", [(2.5, -0.2, 0.6), (3.5, 0.4, 0.3), (1.6, -0.9, 0.2),
+                                                (2.5, -0.1, 0.6)])
+def test_box_face_range(near_x, y0, height, ground_slope):
+    """With the ground slope test on too (config/obstacle_detection.yaml), a box is still ranged at its face and
+    the ground round it (whose 3 x 3 neighbourhoods take in the box) is not reported."""
     rect = (near_x, near_x + 0.6, y0, y0 + 0.6)
     scene = Scene(boxes=[rect + (0.0, height)])
-    det, r = detect(scene)
+    det, r = detect(scene, max_ground_slope=ground_slope)
     angles = det.layout.angles()
     gt = beam_truth(det, scene, rect)
     span = np.flatnonzero(np.isfinite(gt))
@@ -135,6 +139,66 @@ def test_vanishing_ground_drop_off():
     assert frac >= 0.9, err
     det, r = detect(scene, enable_vanish_test=False)
     assert not np.any(within(r.hike, 4.0))
+
+
+# the wide shallow crater of moon seed 9 (r 2.8 m, 0.57 m deep, rim 0.15 m: inner wall 28 deg at the rim) off to the
+# right of the heading, which the rover rolled over on: the chords the beams see across it descend only ~10 deg and
+# the near wall is in the rim's shadow, so neither the rise nor the hole tests flag it
+CRATER = (3.0, -2.6, 2.8, 0.57, 0.15)
+STACK = dict(beam_count=160, max_angle=25.0)      # the stack's detector (launch/autonomy.launch max_obstacle_angle)
+
+
+@pytest.fixture(scope="module")
+def crater_view():
+    scene = Scene()
+    depth, k = render_heightfield(scene, lambda x, y: crater_height(x, y, *CRATER), step=0.02)
+    return scene, depth, k
+
+
+def _crater_scan(crater_view, **overrides):
+    scene, depth, k = crater_view
+    det = ObstacleDetector(k, depth.shape[1], depth.shape[0], ObstacleConfig(**{**STACK, **overrides}))
+    return det, det.process(depth, scene.T_level_camera(), *scene.rover_ground())
+
+
+def _crater_truth(det, scene, slope_deg):
+    """Per beam: ground distance to the first point of the crater whose true slope exceeds slope_deg (inf: none
+    within max_obstacle_dist)."""
+    cx, cy, R, depth, rim = CRATER
+    o = scene.camera()[0][:2]
+    s = np.arange(0.0, det.config.max_obstacle_dist, 0.01)
+    a = det.layout.angles()[:, None]
+    r = np.hypot(o[0] + s * np.cos(a) - cx, o[1] + s * np.sin(a) - cy) / R
+    steep = (r < 1.0) & (2.0 * (depth + rim) * r / R > math.tan(math.radians(slope_deg)))
+    return np.where(steep.any(axis=1), s[np.argmax(steep, axis=1)], np.inf)
+
+
+def test_ground_slope_finds_the_crater_wall_the_other_rules_miss(crater_view):
+    scene = crater_view[0]
+    det, old = _crater_scan(crater_view)
+    _, new = _crater_scan(crater_view, max_ground_slope=18.0)
+    truth = _crater_truth(det, scene, 18.0)
+    hazard = np.isfinite(truth)
+    assert np.count_nonzero(hazard) >= 40
+    # measured: the old rules flag 4 of the 75 beams over the wall (the hike test's gap at the rim), the ground
+    # slope test 58 of them
+    assert np.mean(within(old.combined, 4.0)[hazard]) < 0.1
+    assert np.mean(within(new.combined, 4.0)[hazard]) >= 0.6
+    # every report lies on the crater, none in front of its steep band by more than a cell and a half
+    hit = within(new.combined, 4.0)
+    assert not np.any(hit & ~hazard & ~within(old.combined, 4.0))
+    assert np.all(new.combined[hit & hazard] >= truth[hit & hazard] - 0.3)
+
+
+def test_ground_slope_quiet_on_driveable_ground():
+    """Slopes below max_ground_slope (15 deg ground up and down, a pitched and a rolled rover) give nothing."""
+    for scene in (on_slope(15.0), on_slope(-15.0), Scene(rover_pitch_deg=10.0, base_xyz=(0, 0, 0.25)),
+                  Scene(rover_roll_deg=8.0, base_xyz=(0, 0, 0.22))):
+        _, r = detect(scene, max_ground_slope=18.0)
+        assert not np.any(np.isfinite(r.slope)), scene
+    # steeper than the limit: the same 15 deg slope with an 12 deg limit is reported everywhere ahead
+    det, r = detect(on_slope(15.0), max_ground_slope=12.0)
+    assert np.mean(within(r.slope, 2.0)) > 0.9
 
 
 def test_bad_depth_values_are_handled():
@@ -233,6 +297,9 @@ def test_layout_and_config():
     assert cfg.max_obstacle_dist == 4.0 and cfg.max_angle == 30.0
     with pytest.raises(ValueError):
         ObstacleDetector(np.zeros((3, 3)), W, H)
+    with pytest.raises(ValueError):
+        ObstacleConfig.from_dict({"max_ground_slope": -1.0})
+    assert ObstacleConfig().max_ground_slope == 0.0       # off by default (the original's behaviour)
 
 
 def test_level_rotation_helpers():

@@ -154,6 +154,58 @@ def test_hazard_field_recall():
     assert res["fp_beam_rate"] <= 0.01, res
 
 
+# the benchmark's lunar terrain (bench/bench_navigation.py MOON: 0.2 m rms relief, wavelengths >= 4 m) and the
+# stack's detector: 25 deg rise limit (launch/autonomy.launch), the ground slope test of config/obstacle_detection.yaml
+BENCH_MOON = dict(size_m=60.0, goal_distance=50.0, undulation_m=0.2, undulation_lmin_m=4.0)
+STACK = {"beam_count": 320, "max_angle": 25.0, "enable_hike_test": False}
+GROUND_SLOPE = {"max_ground_slope": 18.0}
+
+
+def test_ground_slope_false_positive_rate_on_the_benchmark_route():
+    """Views along moon seed 9's start-goal line (10 places x 3 headings): the ground slope test adds few false
+    beams (measured: 0.06 % -> 0.43 % without the hike test; seeds 0 and 14: 0.02 % either way)."""
+    spec = make_world("moon", seed=9, **BENCH_MOON)
+    (sx, sy), (gx, gy) = spec.start[:2], spec.goal
+    head = math.atan2(gy - sy, gx - sx)
+    poses = [(sx + f * (gx - sx), sy + f * (gy - sy), head + dy) for f in np.linspace(0.05, 0.95, 10)
+             for dy in (-0.6, 0.0, 0.6)]
+    on = ObstacleConfig.from_dict({**STACK, **GROUND_SLOPE})
+    per_frame = []
+    for f in render(spec, poses, camera_width=320, camera_height=240):
+        det, r = detect(f, on)
+        per_frame.append(evaluate_frame({"combined": r.combined}, det.layout.angles(), f.depth, f.K,
+                                        f.T_world_optical, f.heading, spec.obstacles, spec.height_at,
+                                        angle_span=(det.layout.angle_min, det.layout.angle_max)))
+    assert rates(sum_counts(per_frame)["combined"])["fp_beam_rate"] <= 0.01
+
+
+def test_ground_slope_sees_the_wall_beside_the_heading():
+    """Moon seed 9, 1.4 s before the rover rolled over on the wall of the r 2.8 m crater (0.57 m deep, its wall
+    23 deg at most on the 0.25 m terrain grid): the crater lies 28 deg right of the heading, the beams cross it as
+    chords that descend ~10 deg and its near wall is in the rim's shadow. Only the ground slope test reports it;
+    every beam it reports lies on that crater's wall."""
+    spec = make_world("moon", seed=9, **BENCH_MOON)
+    crater = min(spec.obstacles_of("crater"), key=lambda o: math.hypot(o.x + 0.1, o.y - 5.2))
+    assert crater.radius == pytest.approx(2.77, abs=0.01)
+    f = render(spec, [(2.06, 7.79, -1.78)], camera_width=320, camera_height=240)[0]
+    det, old = detect(f, ObstacleConfig.from_dict(STACK))
+    _, new = detect(f, ObstacleConfig.from_dict({**STACK, **GROUND_SLOPE}))
+    a = det.layout.angles() + f.heading
+
+    def on_crater(r):
+        hit = np.isfinite(r) & (r <= 4.0)
+        x, y = f.cam_xy[0] + r[hit] * np.cos(a[hit]), f.cam_xy[1] + r[hit] * np.sin(a[hit])
+        return hit, np.hypot(x - crater.x, y - crater.y) / crater.radius
+
+    hit_old, _ = on_crater(old.combined)
+    hit_new, rr = on_crater(new.combined)
+    # measured: 0 beams without the test (the 3 m hike test, off in the stack, flags 83 at the rim), 133 with it,
+    # at r/R 0.8-0.9
+    assert np.count_nonzero(hit_old) <= 5
+    assert np.count_nonzero(hit_new) >= 30
+    assert np.all((rr > 0.5) & (rr < 1.1)), rr
+
+
 def test_first_footprint_hit():
     centres = np.array([[2.0, 0.0], [4.0, 0.0]])
     k = first_footprint_hit(np.array([0.0, math.pi / 2]), (0.0, 0.0), centres, np.array([0.5, 1.0]))

@@ -2,8 +2,10 @@
 core -> planner -> cmd_vel. Asserted from ground truth: the rover's true final position, PyBullet contacts
 between rover links and obstacle bodies, and the base never inside a hole or crater."""
 import math
+import os
 
 import pytest
+import yaml
 
 from ezrassor_autonomy.planning import wedge_bug as wb
 
@@ -15,8 +17,12 @@ from sim_loop import run_in_sim  # noqa: E402
 CAMERA = (320, 240)      # half the camera resolution: rendering is the cost; at 200x150 the hole test sees
                          # false near-range holes on course50
 # The Mini-RASSOR cannot climb the 45 deg the detector's launch default allows: course50's 3 m crater has ~30 deg
-# walls that only the IMU tilt check would catch inside the bowl. The planning tests run the detector at 25 deg.
-DETECTOR = {"max_angle": 25.0}
+# walls that only the IMU tilt check would catch inside the bowl. The planning tests run the detector at 25 deg
+# (launch/autonomy.launch max_obstacle_angle) with config/obstacle_detection.yaml's ground slope test, as the stack.
+with open(os.path.join(os.path.dirname(__file__), "..", "..", "config", "obstacle_detection.yaml")) as _fh:
+    _YAML = yaml.safe_load(_fh)
+DETECTOR = {"max_angle": 25.0, **{k: _YAML[k] for k in ("max_ground_slope", "ground_slope_cell",
+                                                         "ground_slope_min_points")}}
 
 
 def assert_reached(res, goal, tol=0.55):
