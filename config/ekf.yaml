@@ -11,8 +11,9 @@ sensor_timeout: 0.1
 # true: z, roll, pitch and their rates are held at 0 (flat world). The Moon is not flat: we keep the 3-D
 # state and fuse the IMU's roll and pitch, so distance on slopes is integrated along the slope correctly.
 two_d_mode: false
-# Reset the filter when a measurement is more than max_measurement_age older than the filter
-# (e.g. simulation restarted); false: drop such measurements with a warning.
+# Reset the filter when ROS time jumps back more than 1 s (a bag loop, a simulator restart); false: keep the state and
+# drop the old-time-line data. Measurements more than max_measurement_age late are dropped either way (a late message
+# on a loaded machine is not a time jump).
 reset_on_time_jump: true
 # Seconds a measurement may lag the filter and still be fused (at the filter's time).
 max_measurement_age: 1.0

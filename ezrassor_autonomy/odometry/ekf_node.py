@@ -12,6 +12,7 @@ tf          base_link <- odometry child_frame_id / IMU frame_id when they are no
 Publishes   odometry/filtered (nav_msgs/Odometry, world_frame -> base_link_frame) at `frequency`;
             tf world_frame -> base_link_frame (odom -> base_link), or map -> odom when world_frame is map.
 """
+import dataclasses
 import threading
 
 import numpy as np
@@ -33,7 +34,11 @@ class EkfNode:
     def __init__(self):
         raw = rospy.get_param("~", {})
         self.params = E.EkfParams.from_dict(raw)
-        self.ekf = E.Ekf(self.params)
+        # reset_on_time_jump is this node's business: it resets the filter when ROS time itself goes back (_cycle).
+        # The core's own rule (a measurement older than the filter by max_measurement_age resets it) would also fire
+        # on one late message: under load a VO measurement 1.08 s late reset the filter, odom restarted at the
+        # origin mid-run, and the map estimate depended on global_localization noticing the jump.
+        self.ekf = E.Ekf(dataclasses.replace(self.params, reset_on_time_jump=False))
         self.lock = threading.Lock()
         self.queue = []
         self.static_tf = {}
