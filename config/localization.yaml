@@ -18,3 +18,4 @@ map_origin_latitude_deg: 0.0    # geographic position of the map origin (for Cos
 map_origin_longitude_deg: 0.0
 path_decimation: 10             # every Nth odometry pose goes into localization/path
 path_max_poses: 5000            # localization/path keeps the latest this many poses (a preallocated ring: flat memory)
+path_max_published_poses: 2000  # ... and publishes at most this many of them, evenly thinned (bounded message size)

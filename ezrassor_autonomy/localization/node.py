@@ -51,6 +51,7 @@ class GlobalLocalizationNode:
         self.odom_pub = rospy.Publisher("odometry/global", Odometry, queue_size=10)
         self.path_pub = rospy.Publisher("localization/path", Path, queue_size=1, latch=True)
         self.trail = Trail(int(p("path_max_poses", 5000)))
+        self.path_max_published = int(p("path_max_published_poses", 2000))
         self._n = 0
         rospy.Subscriber("odometry/filtered", Odometry, self.on_odom, queue_size=20)
         if p("use_park_ranger", True):
@@ -97,7 +98,8 @@ class GlobalLocalizationNode:
         if self._n % self.path_every == 0:
             q = out.pose.pose.orientation
             if self.trail.add(stamp, (pose[0], pose[1], d["position"][2]), (q.x, q.y, q.z, q.w)):
-                self.path_pub.publish(rc.make_path(self.trail.poses(), self.map_frame, msg.header.stamp))
+                self.path_pub.publish(rc.make_path(self.trail.poses(self.path_max_published), self.map_frame,
+                                                   msg.header.stamp))
 
     def _fuse(self, stamp, xy, cov, source):
         cov = np.asarray(cov, dtype=float)

@@ -18,8 +18,9 @@ from ezrassor_autonomy.visualization.trail import Trail
 class PathRecorder:
     """Odometry -> Path decimated by distance, in a preallocated ring (visualization/trail.py): flat memory."""
 
-    def __init__(self, in_topic, out_topic, min_step_m, max_poses):
+    def __init__(self, in_topic, out_topic, min_step_m, max_poses, max_published):
         self.trail = Trail(max_poses, min_step_m)
+        self.max_published = max_published
         self.pub = rospy.Publisher(out_topic, Path, queue_size=1, latch=True)
         self.last_odom = None
         rospy.Subscriber(in_topic, Odometry, self.on_odom, queue_size=10)
@@ -28,7 +29,8 @@ class PathRecorder:
         self.last_odom = msg
         p, o = msg.pose.pose.position, msg.pose.pose.orientation
         if self.trail.add(msg.header.stamp.to_sec(), (p.x, p.y, p.z), (o.x, o.y, o.z, o.w)):
-            self.pub.publish(rc.make_path(self.trail.poses(), msg.header.frame_id, msg.header.stamp))
+            self.pub.publish(rc.make_path(self.trail.poses(self.max_published), msg.header.frame_id,
+                                          msg.header.stamp))
 
 
 class HeadingArrow:
@@ -53,7 +55,10 @@ def main():
     master_reconnect.init_node("rviz_helpers")
     step = float(rospy.get_param("~min_step_m", 0.1))
     n = int(rospy.get_param("~max_poses", 20000))
-    PathRecorder("ground_truth/odom", "ground_truth/path", step, n)
-    est = PathRecorder("odometry/filtered", "odometry/path", step, n)
+    # the published Path is thinned to at most this many poses: its message (and rospy's buffers for it) stop
+    # growing after ~200 m instead of at 2 km (the soak measured +6.5 % RSS with the whole ring published)
+    m = int(rospy.get_param("~max_published_poses", 2000))
+    PathRecorder("ground_truth/odom", "ground_truth/path", step, n, m)
+    est = PathRecorder("odometry/filtered", "odometry/path", step, n, m)
     HeadingArrow(est)
     rospy.spin()

@@ -54,8 +54,14 @@ class Trail:
         self.size = min(self.size + 1, self.capacity)
         return True
 
-    def poses(self):
-        """(size, 8) array of the kept poses, oldest first (a copy)."""
+    def poses(self, max_count=None):
+        """(n, 8) array of the kept poses, oldest first (a copy). max_count: at most that many, evenly thinned
+        (the first and the latest always kept), so a published Path stops growing long before the ring is full."""
         if self.size < self.capacity:
-            return self._buf[:self.size].copy()
-        return np.roll(self._buf, -self._next, axis=0)
+            out = self._buf[:self.size]
+        else:
+            out = np.roll(self._buf, -self._next, axis=0)
+        if max_count is not None and self.size > max(int(max_count), 2):
+            idx = np.round(np.linspace(0, self.size - 1, int(max_count))).astype(np.int64)
+            return out[idx].copy()
+        return out.copy()

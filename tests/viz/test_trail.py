@@ -1,5 +1,6 @@
 """Trail: the rviz trajectories' preallocated ring (flat memory over a long traverse)."""
 import gc
+import math
 import io
 import tracemalloc
 
@@ -81,3 +82,14 @@ def test_packed_path_is_an_ordinary_path_on_the_wire():
     assert empty.poses == [] and empty.header.frame_id == "odom"
     with pytest.raises(rc.ConversionError):
         rc.make_path(np.zeros((3, 7)), "odom")
+
+
+def test_published_poses_are_thinned_evenly_keeping_both_ends():
+    tr = Trail(1000)
+    for i in range(500):
+        tr.add(*pose(i))
+    p = tr.poses(max_count=50)
+    assert p.shape == (50, 8)
+    assert p[0, 1] == 0.0 and math.isclose(p[-1, 1], 49.9)
+    assert np.all(np.diff(p[:, 0]) > 0)
+    assert tr.poses(max_count=1000).shape == (500, 8)        # fewer than the limit: all of them
