@@ -10,8 +10,10 @@ cmd_vel_topic: cmd_vel          # geometry_msgs/Twist output
 rate: 10.0                      # Hz, control loop rate
 scan_timeout: 0.25              # s, an older scan (or none) stops the rover (STOPPED_STALE). 10 Hz camera: 2.5 frame
                                 #   periods; scan age in normal runs (sim time, loaded machine) is 0.0x-0.1x s
-stale_slowdown_age: 0.15        # s, from this scan age the speeds ramp down linearly to 0 at scan_timeout (brakes one
-                                #   camera period before the stop; planning/stale_speed.py); >= scan_timeout = off
+stale_slowdown_age: 0.2         # s, from this scan age the speeds ramp down linearly to 0 at scan_timeout, so braking
+                                #   starts before the stop (planning/stale_speed.py); >= scan_timeout = off. Normal
+                                #   ages reach ~0.2 s (0.07-0.1 s pipeline + a 0.1 s camera period): 0.15 slowed
+                                #   course50 to 0.28 m/s mean command (0.39 without), 206 s instead of 144 s
 blind_nan_fraction: 0.9         # a scan with at least this fraction of NaN beams (no depth data) is "blind": STOPPED_STALE
 stale_check_rate: 50.0          # Hz, watchdog that zeroes cmd_vel the moment the scan goes stale (0 = only the loop)
 time_jump_tolerance: 1.0        # s, ROS time this far behind the last step = jumped back: clear scans/tf, restart goal
