@@ -16,5 +16,20 @@ def run_rostest(test_file, args=(), timeout=300):
                           env=env)
     out = proc.stdout
     ok = proc.returncode == 0 and "RESULT: SUCCESS" in out and "RESULT: FAIL" not in out
-    assert ok, f"rostest {test_file} failed (exit {proc.returncode}):\n{out[-6000:]}"
+    assert ok, f"rostest {test_file} failed (exit {proc.returncode}):\n{_failure_report(out)}"
     return out
+
+
+NOISE = ("TF_REPEATED_DATA", "buffer_core", "at line ", "killing on exit")
+
+
+def _failure_report(out, tail=4000):
+    """The unittest failures and the rostest summary first, then the tail, all without tf's repeated-data noise (which
+    used to fill the whole 6000-character tail and hide the assertion)."""
+    lines = [line for line in out.splitlines() if not any(n in line for n in NOISE)]
+    keep = set()
+    for i, line in enumerate(lines):
+        if line.startswith(("FAIL:", "ERROR:", "AssertionError")) or "problem:" in line or "SUMMARY" in line:
+            keep.update(range(i, min(i + 12, len(lines))))
+    head = "\n".join(lines[i] for i in sorted(keep)[:300])
+    return head + "\n----- tail -----\n" + "\n".join(lines)[-tail:]

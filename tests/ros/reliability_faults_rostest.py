@@ -127,7 +127,8 @@ class Faults(unittest.TestCase):
 
     @classmethod
     def tearDownClass(cls):
-        out = rospy.get_param("~out", "")
+        # always leave the figures beside the logs (ROS_HOME), so a failed CI run can be read afterwards
+        out = rospy.get_param("~out", "") or os.path.join(os.environ.get("ROS_HOME", "/tmp"), "faults_figures.json")
         if out:
             with open(out, "w") as fh:
                 json.dump({"figures": cls.fig, "problems": cls.problems}, fh, indent=1, sort_keys=True)
@@ -170,6 +171,7 @@ class Faults(unittest.TestCase):
     def check(self, ok, what):
         if not ok:
             self.problems.append(what)
+            rospy.logerr(f"problem: {what}")     # in the test node's log: rostest's captured output may hide it
 
     def stop_phase(self, name, relay, mode, mon, hold=4.0, expect_stop=True, value=0.5, expect_message=None):
         self.keep_driving()
