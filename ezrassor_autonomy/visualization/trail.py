@@ -57,11 +57,9 @@ class Trail:
     def poses(self, max_count=None):
         """(n, 8) array of the kept poses, oldest first (a copy). max_count: at most that many, evenly thinned
         (the first and the latest always kept), so a published Path stops growing long before the ring is full."""
-        if self.size < self.capacity:
-            out = self._buf[:self.size]
-        else:
-            out = np.roll(self._buf, -self._next, axis=0)
         if max_count is not None and self.size > max(int(max_count), 2):
-            idx = np.round(np.linspace(0, self.size - 1, int(max_count))).astype(np.int64)
-            return out[idx].copy()
-        return out.copy()
+            k = np.round(np.linspace(0, self.size - 1, int(max_count))).astype(np.int64)
+        else:
+            k = np.arange(self.size)
+        start = self._next if self.size == self.capacity else 0     # the oldest pose's ring index
+        return self._buf[(start + k) % self.capacity]               # one copy of the chosen rows only
