@@ -59,14 +59,11 @@ class GlobalFusion:
         if not all(math.isfinite(v) for v in (stamp, x, y, yaw)):
             raise ValueError("odometry pose or stamp is not finite")
         if self._times and stamp < self._times[-1]:
-            # time went backwards (bag loop, sim reset): start the history again
-            self._times.clear()
-            self._poses.clear()
-            self._last_pose = None
-        if self._last_pose is not None and self._times:
+            self._forget_history()          # time went backwards (bag loop, sim reset): start the history again
+        if self._last_pose is not None:
             d = math.hypot(x - self._last_pose[0], y - self._last_pose[1])
-            dt = max(stamp - self._times[-1], 1e-6)
-            if restarted or (d > self.cfg.reset_jump_m and d / dt > self.cfg.reset_speed_mps):
+            if self._times and (restarted or (d > self.cfg.reset_jump_m and d / max(stamp - self._times[-1], 1e-6)
+                                                > self.cfg.reset_speed_mps)):
                 # the odometry restarted (e.g. a respawned EKF starts again at the origin): keep the map pose
                 # continuous by re-anchoring map->odom so the new odometry pose maps where the old one did
                 (mx, my, myaw), _ = self.map_pose(*self._last_pose)
@@ -74,15 +71,12 @@ class GlobalFusion:
                 c, s_ = math.cos(th), math.sin(th)
                 self.state = np.array([mx - (c * x - s_ * y), my - (s_ * x + c * y), th])
                 self.resets += 1
-                self._times.clear()
-                self._poses.clear()
-                self._last_pose = None
-        if self._last_pose is not None:
-            d = math.hypot(x - self._last_pose[0], y - self._last_pose[1])
-            dyaw = abs(float(wrap_angle(yaw - self._last_pose[2])))
-            q_xy = (self.cfg.drift_xy_per_m ** 2) * d
-            q_yaw = (self.cfg.drift_yaw_per_m ** 2) * (d + 0.1 * dyaw)
-            self.P += np.diag([q_xy, q_xy, q_yaw])
+                self._forget_history()
+            else:
+                dyaw = abs(float(wrap_angle(yaw - self._last_pose[2])))
+                q_xy = (self.cfg.drift_xy_per_m ** 2) * d
+                q_yaw = (self.cfg.drift_yaw_per_m ** 2) * (d + 0.1 * dyaw)
+                self.P += np.diag([q_xy, q_xy, q_yaw])
         self._last_pose = (x, y, yaw)
         self._times.append(stamp)
         self._poses.append((x, y, yaw))
@@ -91,6 +85,11 @@ class GlobalFusion:
         if drop > 0:
             del self._times[:drop]
             del self._poses[:drop]
+
+    def _forget_history(self):
+        self._times.clear()
+        self._poses.clear()
+        self._last_pose = None
 
     def odometry_at(self, stamp):
         """Odometry pose interpolated at stamp, or None if outside the kept history."""
