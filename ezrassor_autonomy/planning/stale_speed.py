@@ -2,10 +2,21 @@
 
 Why: braking from 0.4-0.5 m/s takes ~0.3 s at the Moon's friction limit (1.5 m/s^2). Starting to brake only when the
 scan is declared stale (scan_timeout) puts the standstill ~0.3 s after that; ramping the speed down from
-slowdown_age to scan_timeout starts the braking one camera period earlier. A scan that is merely late (a loaded
-machine) costs a brief dip in speed, not a stop.
+slowdown_age to scan_timeout starts the braking earlier. A scan that is merely late (a loaded machine) costs a brief
+dip in speed, not a stop.
+
+The standstill also needs time: v / decel. budget_speed() is the fastest forward speed from which the rover still
+stands still within a stop budget of the last good frame, given when braking would start: drive no faster than you
+can stop in time.
+
+How early is safe depends on the camera rate and on how long depth -> scan takes on this machine, so ScanCadence
+learns both from the last scans: the next scan is due one period after the last one's stamp, plus the slowest recent
+pipeline latency, plus a margin. Braking starts then instead of at a fixed age tuned for the slowest machine.
 """
 import math
+from collections import deque
+
+import numpy as np
 
 
 def stale_speed_scale(age, slowdown_age, timeout):
@@ -15,3 +26,56 @@ def stale_speed_scale(age, slowdown_age, timeout):
     if age <= slowdown_age or slowdown_age >= timeout:
         return 1.0
     return (timeout - age) / (timeout - slowdown_age)
+
+
+def budget_speed(slowdown_age, budget, decel, reaction):
+    """Speed (m/s) from which braking at `decel` (m/s^2), starting `slowdown_age` + `reaction` s after the last good
+    frame, ends within `budget` s of that frame; inf when budget <= 0 (off), 0 when the budget is already spent."""
+    if budget <= 0:
+        return math.inf
+    return max(0.0, decel * (budget - slowdown_age - reaction))
+
+
+class ScanCadence:
+    """Age (s) from which a scan counts as late, learnt from the stamps and arrival times of the last scans.
+
+    slowdown_age() = median stamp period + highest arrival latency of the last `window` scans + margin, clipped to
+    [floor, ceiling]; the ceiling (the fixed stale_slowdown_age) until `min_samples` periods were seen. Repeated
+    stamps (a flooded or frozen sensor) add no period, a stamp going back (time jump) starts over, non-finite
+    values are ignored.
+    """
+
+    def __init__(self, ceiling, floor=0.05, margin=0.02, window=20, min_samples=5):
+        if not (0.0 <= floor <= ceiling) or margin < 0 or window < 2 or min_samples < 1:
+            raise ValueError(f"ScanCadence needs 0 <= floor <= ceiling, margin >= 0, window >= 2, min_samples >= 1 "
+                             f"(got floor {floor}, ceiling {ceiling}, margin {margin}, window {window}, "
+                             f"min_samples {min_samples})")
+        self.ceiling, self.floor, self.margin, self.min_samples = float(ceiling), float(floor), float(margin), min_samples
+        self.periods = deque(maxlen=window)
+        self.latencies = deque(maxlen=window)
+        self.last_stamp = None
+
+    def reset(self):
+        self.periods.clear()
+        self.latencies.clear()
+        self.last_stamp = None
+
+    def add(self, stamp, arrival):
+        """Record a scan stamped `stamp` that arrived at ROS time `arrival` (both s)."""
+        stamp, arrival = float(stamp), float(arrival)
+        if not (math.isfinite(stamp) and math.isfinite(arrival)):
+            return
+        if self.last_stamp is not None and stamp < self.last_stamp:
+            self.reset()
+        if self.last_stamp is not None and stamp == self.last_stamp:
+            return                      # the same frame again: neither a period nor a fresh latency
+        if self.last_stamp is not None:
+            self.periods.append(stamp - self.last_stamp)
+        self.latencies.append(max(0.0, arrival - stamp))
+        self.last_stamp = stamp
+
+    def slowdown_age(self):
+        if len(self.periods) < self.min_samples:
+            return self.ceiling
+        due = float(np.median(self.periods)) + max(self.latencies) + self.margin
+        return min(self.ceiling, max(self.floor, due))
