@@ -14,6 +14,18 @@ stale_slowdown_age: 0.2         # s, from this scan age the speeds ramp down lin
                                 #   starts before the stop (planning/stale_speed.py); >= scan_timeout = off. Normal
                                 #   ages reach ~0.2 s (0.07-0.1 s pipeline + a 0.1 s camera period): 0.15 slowed
                                 #   course50 to 0.28 m/s mean command (0.39 without), 206 s instead of 144 s
+stale_slowdown_adaptive: true   # brake from when the next scan is due instead: the median scan period + the slowest
+                                #   depth-to-scan latency of the last stale_cadence_window scans + stale_slowdown_margin,
+                                #   within [stale_slowdown_floor, stale_slowdown_age] (planning/stale_speed.ScanCadence)
+stale_slowdown_margin: 0.02     # s
+stale_slowdown_floor: 0.05      # s
+stale_cadence_window: 20        # scans (2 s at 10 Hz)
+stop_budget: 0.5                # s, drive no faster than lets the rover stand still within this of the last good depth
+                                #   frame: speed <= brake_decel x (stop_budget - slowdown age - stop_reaction). With
+                                #   a 20 Hz camera that is >= max_linear_velocity on a quick machine; 0 = off
+brake_decel: 1.15               # m/s^2, the rover's braking as measured on the stack (faults rostest: 0.30-0.34 s from
+                                #   0.39 m/s to < 0.03 m/s; the simulator ramps at 1.5, wheel slip and friction x 1.62 give less)
+stop_reaction: 0.04             # s, watchdog tick + cmd_switch + the base's next control step
 blind_nan_fraction: 0.9         # a scan with at least this fraction of NaN beams (no depth data) is "blind": STOPPED_STALE
 stale_check_rate: 50.0          # Hz, watchdog that zeroes cmd_vel the moment the scan goes stale (0 = only the loop)
 time_jump_tolerance: 1.0        # s, ROS time this far behind the last step = jumped back: clear scans/tf, restart goal

@@ -14,7 +14,11 @@ Bad input: a NaN/inf or too-far goal is rejected with a clear message; no scan, 
 missing tf hold the rover still (STOPPED_STALE, rate-limited warning); it drives on when fresh, valid data returns.
 Nothing here raises out of a callback.
 Stop latency: besides the ~rate control loop, a ~stale_check_rate watchdog zeroes cmd_vel as soon as the scan
-passes scan_timeout (or a blind scan arrives), so the loop period does not add to the stop time. Ages are in ROS time
+passes scan_timeout (or a blind scan arrives), so the loop period does not add to the stop time. Braking starts
+earlier, when the scan is late: at ~stale_slowdown_age, or (~stale_slowdown_adaptive) one learnt scan period plus
+the slowest recent depth-to-scan latency plus ~stale_slowdown_margin after the last scan's stamp. With
+~stop_budget > 0 the forward speed is capped so that braking at ~brake_decel from then still ends within
+~stop_budget of the last good frame. Ages are in ROS time
 (sim time under use_sim_time): now - the scan's header stamp (the depth image's capture time).
 Time jumping backwards (a bag loop, a simulator restart; now more than ~time_jump_tolerance before the last step):
 scans, IMU, tf buffer and mounts are dropped and the planner is rebuilt (memory cleared); an active goal restarts
@@ -36,7 +40,7 @@ from ezrassor_autonomy.geometry import rotation_matrix, yaw_from_quat
 from ezrassor_autonomy.msg import (NavigateToGoalAction, NavigateToGoalFeedback, NavigateToGoalResult,
                                    NavigationStatus)
 from ezrassor_autonomy.planning import wedge_bug as wb
-from ezrassor_autonomy.planning.stale_speed import stale_speed_scale
+from ezrassor_autonomy.planning.stale_speed import ScanCadence, budget_speed, stale_speed_scale
 
 NODE = "navigation"
 OUTCOME = {wb.REACHED: NavigateToGoalResult.REACHED, wb.UNREACHABLE: NavigateToGoalResult.UNREACHABLE,
@@ -59,6 +63,14 @@ class NavigationNode:
         self.blind_nan_fraction = float(p("blind_nan_fraction", 0.9))
         self.stale_check_rate = float(p("stale_check_rate", 50.0))
         self.slowdown_age = float(p("stale_slowdown_age", self.scan_timeout))
+        self.cadence = None         # learns when the next scan is due (stale_speed.ScanCadence), or the fixed age
+        if bool(p("stale_slowdown_adaptive", False)):
+            self.cadence = ScanCadence(ceiling=self.slowdown_age, floor=float(p("stale_slowdown_floor", 0.05)),
+                                       margin=float(p("stale_slowdown_margin", 0.02)),
+                                       window=int(p("stale_cadence_window", 20)))
+        self.stop_budget = float(p("stop_budget", 0.0))
+        self.brake_decel = float(p("brake_decel", 1.5))
+        self.stop_reaction = float(p("stop_reaction", 0.04))
         self.time_jump_tolerance = float(p("time_jump_tolerance", 1.0))
         self.state_log_period = float(p("state_log_period", 60.0))
         self.lock = threading.RLock()
@@ -105,6 +117,8 @@ class NavigationNode:
             nan_frac = float(np.count_nonzero(np.isnan(ranges))) / len(ranges)
             with self.lock:
                 self.scan = (scan, msg.header.frame_id.lstrip("/"), stamp, nan_frac)
+                if self.cadence is not None:
+                    self.cadence.add(stamp.to_sec(), rospy.Time.now().to_sec())
                 if nan_frac >= self.blind_nan_fraction and self.last_cmd_moving:
                     self.publish_zero()             # blind: stop now, step() reports STOPPED_STALE
         except Exception as exc:  # never raise out of a callback
@@ -132,7 +146,9 @@ class NavigationNode:
         _s, _frame, stamp, nan_frac = self.scan
         age = (now - stamp).to_sec()
         if age > self.scan_timeout:
-            return f"obstacle scan is stale ({age:.2f} s old > scan_timeout {self.scan_timeout})"
+            slowdown = self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
+            return (f"obstacle scan is stale ({age:.2f} s old > scan_timeout {self.scan_timeout}; braking began at "
+                    f"{slowdown:.3f} s, speed limit {min(self.speed_limit(), self.params.max_linear_velocity):.2f} m/s)")
         if age < -max(self.scan_timeout, 0.05):
             return f"obstacle scan is stamped {-age:.2f} s in the future (clock jumped back?)"
         if nan_frac >= self.blind_nan_fraction:
@@ -163,6 +179,8 @@ class NavigationNode:
         rospy.logwarn(f"{NODE}: ROS time jumped back {self.last_step_t - t:.2f} s: clearing scans, IMU, tf and "
                       "the planner's memory" + ("; restarting the goal" if self.active else ""))
         self.scan = None
+        if self.cadence is not None:
+            self.cadence.reset()
         self.imu = None
         self.mounts = {}
         self.tf_buffer.clear()
@@ -299,11 +317,17 @@ class NavigationNode:
 
     def stale_scale(self, now):
         """Speed factor for the latest scan's age (planning/stale_speed.py)."""
-        return stale_speed_scale((now - self.scan[2]).to_sec(), self.slowdown_age, self.scan_timeout)
+        slowdown = self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
+        return stale_speed_scale((now - self.scan[2]).to_sec(), slowdown, self.scan_timeout)
+
+    def speed_limit(self):
+        """Fastest forward speed that still stops within ~stop_budget of the last good frame (stale_speed.py)."""
+        slowdown = self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
+        return budget_speed(slowdown, self.stop_budget, self.brake_decel, self.stop_reaction)
 
     def publish_cmd(self, v, w, scale=1.0):
         tw = Twist()
-        tw.linear.x = v * scale
+        tw.linear.x = math.copysign(min(abs(v), self.speed_limit()), v) * scale
         tw.angular.z = w * scale
         self.last_cmd = (v, w)
         self.last_cmd_moving = bool(tw.linear.x != 0.0 or tw.angular.z != 0.0)
