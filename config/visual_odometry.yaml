@@ -61,3 +61,7 @@ publish_on_failure: true
 # Broadcast odom_frame_id -> base_frame_id on tf. Keep false when the EKF publishes odom -> base_link
 # (base_link cannot have two parents).
 publish_tf: false
+# Node: use at most this many frames per second (0 = every frame). The covariance model above was calibrated on 10 Hz
+# frame pairs; a faster camera (mission.launch's 20 Hz, for the obstacle scan's sake) would otherwise double the
+# VO updates the EKF fuses as independent, and the CPU VO takes.
+max_rate: 10.0

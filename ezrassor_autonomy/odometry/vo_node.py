@@ -2,10 +2,11 @@
 
 Parameters  every VoParams field (config/visual_odometry.yaml; `backend` selects ours, "features", or
             OpenCV's cv2.Odometry: "cv_rgbd", "cv_depth", "cv_rgb"), plus odom_frame_id, base_frame_id,
-            max_sync_dt, publish_on_failure, publish_tf.
+            max_sync_dt, max_rate, publish_on_failure, publish_tf.
 Subscribes  color/image_raw (sensor_msgs/Image rgb8/bgr8/mono8), depth/image_raw (32FC1 m or 16UC1 mm),
             color/camera_info (sensor_msgs/CameraInfo: K). Colour and depth are paired by stamp; frames that
-            arrive while one is being processed are dropped (no growing latency).
+            arrive while one is being processed are dropped (no growing latency), and so are frames less than
+            1/max_rate after the last one used (a camera faster than the VO calibration's 10 Hz).
 tf          base_frame_id <- the depth image's frame (the camera mount), looked up once
 Publishes   visual_odom/odom (nav_msgs/Odometry: pose of base_frame_id in odom_frame_id, twist in base_frame_id,
             covariances from the inliers); on failure (low texture, lost track) the twist is zero with a
@@ -37,6 +38,8 @@ class VoNode:
         self.odom_frame = p("odom_frame_id", "visual_odom")
         self.base_frame = p("base_frame_id", "base_link")
         self.max_sync_dt = float(p("max_sync_dt", 0.02))
+        max_rate = float(p("max_rate", 0.0))
+        self.min_period = 0.9 / max_rate if max_rate > 0 else 0.0   # 0.9: a camera at exactly max_rate keeps every frame
         self.publish_on_failure = bool(p("publish_on_failure", True))
         self.publish_tf = bool(p("publish_tf", False))
         self.vo = None
@@ -80,7 +83,7 @@ class VoNode:
             tc, td = c.header.stamp.to_sec(), d.header.stamp.to_sec()
             if abs(tc - td) > self.max_sync_dt:
                 return
-            if self.last_stamp is not None and td <= self.last_stamp:
+            if self.last_stamp is not None and td <= self.last_stamp + self.min_period:
                 return
             self.color = self.depth = None
         if not self.busy.acquire(blocking=False):
