@@ -40,17 +40,23 @@ from ezrassor_autonomy.msg import NavigateToGoalAction, NavigateToGoalGoal  # no
 from ezrassor_autonomy.tools.fault_injector import FaultRelay  # noqa: E402
 
 # Sim-time bound from the fault's onset to the rover standing still (ground truth), issue 8's 0.5 s plus margin:
-# the stop path is the navigator's speed ramp from stale_slowdown_age 0.15 s to scan_timeout 0.25 s after the last
-# good frame (taken 0-0.1 s before the onset at 10 Hz; braking starts at the ramp), its 50 Hz watchdog (<= 0.02 s),
-# cmd_switch, then braking from 0.4 m/s
-# (ground-truth speed < 0.03 m/s; see docs/RELIABILITY.md for the measured split). The margin of 0.15 s covers
-# one 10 Hz camera period of phase plus the 50 Hz ground-truth and 0.02 s polling granularity of this monitor.
+# the stop path is the navigator's speed ramp, which starts when the next scan is overdue (one learnt camera period
+# after the last good frame's stamp, taken 0-0.05 s before the onset at 20 Hz, plus the slowest recent depth-to-scan
+# latency plus 0.02 s; at most stale_slowdown_age 0.2 s) and reaches 0 at scan_timeout 0.25 s, its 50 Hz watchdog
+# (<= 0.02 s), cmd_switch, then braking from 0.5 m/s at ~1.5 m/s^2 (ground-truth speed < 0.03 m/s; see
+# docs/RELIABILITY.md for the measured split). The margin of 0.15 s covers a loaded machine, where the learnt
+# latency grows up to the fixed 0.2 s, plus the 50 Hz ground truth and 0.02 s polling granularity of this monitor;
+# the benchmark reports the measured latency itself.
 STOP_GOAL_S = 0.5
 STOP_MARGIN_S = 0.15
 STOP_BOUND_S = STOP_GOAL_S + STOP_MARGIN_S
 RESUME_BOUND_S = 30.0
 NORMAL_S = 3.0
-CAMERA_PERIOD_S = 0.1     # the simulator's 10 Hz depth camera
+
+
+def camera_period():
+    """s between depth frames of the simulator (~camera_rate, the .test passes the simulator's)."""
+    return 1.0 / float(rospy.get_param("~camera_rate", 10.0))
 
 
 class Monitor(StackMonitor):
@@ -201,7 +207,18 @@ class Faults(unittest.TestCase):
         if last_stamp is not None and t_stop is not None:
             # the first frame that did not come was due one camera period after the last one that did
             f[f"{name}_stop_after_last_frame_stamp_sim_s"] = round(t_stop - last_stamp, 3)
-            f[f"{name}_stop_after_first_missed_frame_sim_s"] = round(t_stop - last_stamp - CAMERA_PERIOD_S, 3)
+            f[f"{name}_stop_after_first_missed_frame_sim_s"] = round(t_stop - last_stamp - camera_period(), 3)
+        # the split: when the navigator started braking (its first slower command) and how long braking took
+        v_before = [c[1] for c in mon.cmd if c[0] < t0][-1:] or [None]
+        t_brake = next((c[0] for c in mon.cmd if c[0] >= t0 and v_before[0] is not None
+                        and c[1] < 0.9 * v_before[0]), None)
+        g0 = next((g for g in mon.gt if g[0] >= t0), None)
+        f[f"{name}_speed_at_onset_m_s"] = None if g0 is None else round(g0[3], 3)
+        f[f"{name}_cmd_at_onset_m_s"] = None if v_before[0] is None else round(v_before[0], 3)
+        if t_brake is not None and last_stamp is not None:
+            f[f"{name}_brake_cmd_after_last_frame_sim_s"] = round(t_brake - last_stamp, 3)
+        if t_brake is not None and t_stop is not None:
+            f[f"{name}_braking_sim_s"] = round(t_stop - t_brake, 3)
         f[f"{name}_moved_in_last_1_5s_of_fault_m"] = round(still, 3)
         f[f"{name}_resume_latency_sim_s"] = None if t_resume is None else round(t_resume - t_back, 3)
         f[f"{name}_stopped"] = bool(t_stop is not None and t_stop - t0 <= STOP_BOUND_S and still < 0.1)
