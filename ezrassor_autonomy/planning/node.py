@@ -71,6 +71,7 @@ class NavigationNode:
         self.stop_budget = float(p("stop_budget", 0.0))
         self.brake_decel = float(p("brake_decel", 1.5))
         self.stop_reaction = float(p("stop_reaction", 0.04))
+        budget_speed(self.slowdown_age, self.stop_budget, self.brake_decel, self.stop_reaction)  # bad params: ValueError
         self.time_jump_tolerance = float(p("time_jump_tolerance", 1.0))
         self.state_log_period = float(p("state_log_period", 60.0))
         self.lock = threading.RLock()

@@ -21,16 +21,20 @@ import numpy as np
 
 def stale_speed_scale(age, slowdown_age, timeout):
     """Factor in [0, 1] for the commanded speeds given the scan's age (s): 1 up to slowdown_age, 0 at timeout."""
-    if not math.isfinite(age) or age >= timeout:
+    if not (math.isfinite(age) and age < timeout):         # NaN timeout too: stop rather than guess
         return 0.0
-    if age <= slowdown_age or slowdown_age >= timeout:
+    if age <= slowdown_age or not (slowdown_age < timeout < math.inf):  # NaN slowdown_age / no timeout: no ramp
         return 1.0
     return (timeout - age) / (timeout - slowdown_age)
 
 
 def budget_speed(slowdown_age, budget, decel, reaction):
     """Speed (m/s) from which braking at `decel` (m/s^2), starting `slowdown_age` + `reaction` s after the last good
-    frame, ends within `budget` s of that frame; inf when budget <= 0 (off), 0 when the budget is already spent."""
+    frame, ends within `budget` s of that frame; inf when budget <= 0 (off), 0 when the budget is already spent.
+    ValueError on a non-finite argument or decel <= 0 (a mistyped parameter must not silently mean "never move")."""
+    if not all(math.isfinite(x) for x in (slowdown_age, budget, decel, reaction)) or decel <= 0:
+        raise ValueError(f"budget_speed needs finite arguments and decel > 0 (got slowdown_age {slowdown_age}, "
+                         f"budget {budget}, decel {decel}, reaction {reaction})")
     if budget <= 0:
         return math.inf
     return max(0.0, decel * (budget - slowdown_age - reaction))
@@ -46,8 +50,8 @@ class ScanCadence:
     """
 
     def __init__(self, ceiling, floor=0.05, margin=0.02, window=20, min_samples=5):
-        if not (0.0 <= floor <= ceiling) or margin < 0 or window < 2 or min_samples < 1:
-            raise ValueError(f"ScanCadence needs 0 <= floor <= ceiling, margin >= 0, window >= 2, min_samples >= 1 "
+        if not (0.0 <= floor <= ceiling) or not (0.0 <= margin < math.inf) or window < 2 or min_samples < 1:
+            raise ValueError(f"ScanCadence needs 0 <= floor <= ceiling, a finite margin >= 0, window >= 2, min_samples >= 1 "
                              f"(got floor {floor}, ceiling {ceiling}, margin {margin}, window {window}, "
                              f"min_samples {min_samples})")
         self.ceiling, self.floor, self.margin, self.min_samples = float(ceiling), float(floor), float(margin), min_samples

@@ -292,6 +292,27 @@ def test_wedgebug_bad_goals_poses_and_scans(goal, steps):
              finite=lambda c: math.isfinite(c.v) and math.isfinite(c.w))
 
 
+# --------------------------------------------------------------------------------------- stale-scan braking
+@PROP
+@given(ages=st.lists(st.tuples(bad_float, bad_float, bad_float), min_size=1, max_size=8),
+       cadence=st.tuples(bad_float, bad_float, bad_float, st.integers(-2, 30)),
+       scans=st.lists(st.tuples(bad_float, bad_float), max_size=30),
+       budget=st.tuples(bad_float, bad_float, bad_float, bad_float))
+def test_stale_speed_scale_cadence_and_budget(ages, cadence, scans, budget):
+    from ezrassor_autonomy.planning.stale_speed import ScanCadence, budget_speed, stale_speed_scale
+    for age, slowdown, timeout in ages:
+        call("stale_speed.stale_speed_scale", stale_speed_scale, age, slowdown, timeout,
+             finite=lambda f: 0.0 <= f <= 1.0)
+    ceiling, floor, margin, window = cadence
+    ok, sc = call("stale_speed.ScanCadence", ScanCadence, ceiling, floor=floor, margin=margin, window=window)
+    if ok:
+        for stamp, arrival in scans:
+            call("stale_speed.ScanCadence.add", sc.add, stamp, arrival)
+        call("stale_speed.ScanCadence.slowdown_age", sc.slowdown_age,
+             finite=lambda a: sc.floor <= a <= sc.ceiling)
+    call("stale_speed.budget_speed", budget_speed, *budget, finite=lambda v: v >= 0.0)   # inf = no cap
+
+
 # ---------------------------------------------------------------------------------------------------- teleop
 @PROP
 @given(chunks=st.lists(st.binary(max_size=40), max_size=10), deadzone=st.floats(0, 0.89))
