@@ -19,10 +19,11 @@ stale_slowdown_adaptive: true   # brake from when the next scan is due instead: 
                                 #   within [stale_slowdown_floor, stale_slowdown_age] (planning/stale_speed.ScanCadence)
 stale_slowdown_margin: 0.02     # s
 stale_slowdown_floor: 0.05      # s
-stale_cadence_window: 20        # scans (2 s at 10 Hz)
+stale_cadence_window: 20        # scans (1 s at mission.launch's 20 Hz)
 stop_budget: 0.5                # s, drive no faster than lets the rover stand still within this of the last good depth
-                                #   frame: speed <= brake_decel x (stop_budget - slowdown age - stop_reaction). With
-                                #   a 20 Hz camera that is >= max_linear_velocity on a quick machine; 0 = off
+                                #   frame: speed <= brake_decel x (stop_budget - slowdown age - stop_reaction). At 20 Hz
+                                #   on a quiet machine ~0.39 m/s (the planner's cruising speed), lower as scans get
+                                #   late; 0 = off
 brake_decel: 1.15               # m/s^2, the rover's braking as measured on the stack (faults rostest: 0.30-0.34 s from
                                 #   0.39 m/s to < 0.03 m/s; the simulator ramps at 1.5, wheel slip and friction x 1.62 give less)
 stop_reaction: 0.04             # s, watchdog tick + cmd_switch + the base's next control step

@@ -17,7 +17,7 @@
   <arg name="camera_height" default="240" doc="px"/>
   <arg name="camera_rate" default="20.0" doc="Hz of the depth/colour camera. 20 (the original Gazebo camera: 30) lets the navigator
        notice a missing depth frame 0.05 s sooner and stand still within 0.5 s of a depth fault; at 10 Hz that takes
-       0.50-0.53 s. visual_odometry uses at most max_rate (10) of them per second"/>
+       up to 0.54-0.61 s. visual_odometry uses at most max_rate (10) of them per second"/>
   <arg name="real_time_factor" default="1.0" doc="sim/wall speed target of the simulator (0 = as fast as possible)"/>
   <arg name="physics" default="bullet" doc="bullet | ode"/>
   <arg name="park_ranger" default="false" doc="run Park Ranger"/>

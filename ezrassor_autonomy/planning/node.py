@@ -147,9 +147,9 @@ class NavigationNode:
         _s, _frame, stamp, nan_frac = self.scan
         age = (now - stamp).to_sec()
         if age > self.scan_timeout:
-            slowdown = self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
+            limit = min(self.speed_limit(), self.params.max_linear_velocity)
             return (f"obstacle scan is stale ({age:.2f} s old > scan_timeout {self.scan_timeout}; braking began at "
-                    f"{slowdown:.3f} s, speed limit {min(self.speed_limit(), self.params.max_linear_velocity):.2f} m/s)")
+                    f"{self.current_slowdown_age():.3f} s, speed limit {limit:.2f} m/s)")
         if age < -max(self.scan_timeout, 0.05):
             return f"obstacle scan is stamped {-age:.2f} s in the future (clock jumped back?)"
         if nan_frac >= self.blind_nan_fraction:
@@ -318,13 +318,15 @@ class NavigationNode:
 
     def stale_scale(self, now):
         """Speed factor for the latest scan's age (planning/stale_speed.py)."""
-        slowdown = self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
-        return stale_speed_scale((now - self.scan[2]).to_sec(), slowdown, self.scan_timeout)
+        return stale_speed_scale((now - self.scan[2]).to_sec(), self.current_slowdown_age(), self.scan_timeout)
 
     def speed_limit(self):
         """Fastest forward speed that still stops within ~stop_budget of the last good frame (stale_speed.py)."""
-        slowdown = self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
-        return budget_speed(slowdown, self.stop_budget, self.brake_decel, self.stop_reaction)
+        return budget_speed(self.current_slowdown_age(), self.stop_budget, self.brake_decel, self.stop_reaction)
+
+    def current_slowdown_age(self):
+        """Scan age (s) from which braking starts: learnt (ScanCadence) or the fixed ~stale_slowdown_age."""
+        return self.slowdown_age if self.cadence is None else self.cadence.slowdown_age()
 
     def publish_cmd(self, v, w, scale=1.0):
         tw = Twist()

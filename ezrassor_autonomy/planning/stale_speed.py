@@ -46,7 +46,7 @@ class ScanCadence:
     slowdown_age() = median stamp period + highest arrival latency of the last `window` scans + margin, clipped to
     [floor, ceiling]; the ceiling (the fixed stale_slowdown_age) until `min_samples` periods were seen. Repeated
     stamps (a flooded or frozen sensor) add no period, a stamp going back (time jump) starts over, non-finite
-    values are ignored.
+    values are ignored. Worked out once per new scan, not at every query (the navigator asks at each command).
     """
 
     def __init__(self, ceiling, floor=0.05, margin=0.02, window=20, min_samples=5):
@@ -58,11 +58,13 @@ class ScanCadence:
         self.periods = deque(maxlen=window)
         self.latencies = deque(maxlen=window)
         self.last_stamp = None
+        self._age = self.ceiling
 
     def reset(self):
         self.periods.clear()
         self.latencies.clear()
         self.last_stamp = None
+        self._age = self.ceiling
 
     def add(self, stamp, arrival):
         """Record a scan stamped `stamp` that arrived at ROS time `arrival` (both s)."""
@@ -77,9 +79,9 @@ class ScanCadence:
             self.periods.append(stamp - self.last_stamp)
         self.latencies.append(max(0.0, arrival - stamp))
         self.last_stamp = stamp
+        if len(self.periods) >= self.min_samples:
+            due = float(np.median(self.periods)) + max(self.latencies) + self.margin
+            self._age = min(self.ceiling, max(self.floor, due))
 
     def slowdown_age(self):
-        if len(self.periods) < self.min_samples:
-            return self.ceiling
-        due = float(np.median(self.periods)) + max(self.latencies) + self.margin
-        return min(self.ceiling, max(self.floor, due))
+        return self._age

@@ -43,8 +43,8 @@ from ezrassor_autonomy.tools.fault_injector import FaultRelay  # noqa: E402
 # the stop path is the navigator's speed ramp, which starts when the next scan is overdue (one learnt camera period
 # after the last good frame's stamp, taken 0-0.05 s before the onset at 20 Hz, plus the slowest recent depth-to-scan
 # latency plus 0.02 s; at most stale_slowdown_age 0.2 s) and reaches 0 at scan_timeout 0.25 s, its 50 Hz watchdog
-# (<= 0.02 s), cmd_switch, then braking from 0.5 m/s at ~1.5 m/s^2 (ground-truth speed < 0.03 m/s; see
-# docs/RELIABILITY.md for the measured split). The margin of 0.15 s covers a loaded machine, where the learnt
+# (<= 0.02 s), cmd_switch, then braking from ~0.4 m/s (capped by stop_budget) at the measured ~1.15 m/s^2
+# (ground-truth speed < 0.03 m/s; see docs/RELIABILITY.md for the measured split). The margin of 0.15 s covers a loaded machine, where the learnt
 # latency grows up to the fixed 0.2 s, plus the 50 Hz ground truth and 0.02 s polling granularity of this monitor;
 # the benchmark reports the measured latency itself.
 STOP_GOAL_S = 0.5
@@ -209,12 +209,12 @@ class Faults(unittest.TestCase):
             f[f"{name}_stop_after_last_frame_stamp_sim_s"] = round(t_stop - last_stamp, 3)
             f[f"{name}_stop_after_first_missed_frame_sim_s"] = round(t_stop - last_stamp - camera_period(), 3)
         # the split: when the navigator started braking (its first slower command) and how long braking took
-        v_before = [c[1] for c in mon.cmd if c[0] < t0][-1:] or [None]
-        t_brake = next((c[0] for c in mon.cmd if c[0] >= t0 and v_before[0] is not None
-                        and c[1] < 0.9 * v_before[0]), None)
+        v_before = next((c[1] for c in reversed(mon.cmd) if c[0] < t0), None)
+        t_brake = None if v_before is None else next(
+            (c[0] for c in mon.cmd if c[0] >= t0 and c[1] < 0.9 * v_before), None)
         g0 = next((g for g in mon.gt if g[0] >= t0), None)
         f[f"{name}_speed_at_onset_m_s"] = None if g0 is None else round(g0[3], 3)
-        f[f"{name}_cmd_at_onset_m_s"] = None if v_before[0] is None else round(v_before[0], 3)
+        f[f"{name}_cmd_at_onset_m_s"] = None if v_before is None else round(v_before, 3)
         if t_brake is not None and last_stamp is not None:
             f[f"{name}_brake_cmd_after_last_frame_sim_s"] = round(t_brake - last_stamp, 3)
         if t_brake is not None and t_stop is not None:
